@@ -1,0 +1,33 @@
+# Two-command workflow: `make demo` (main job) and `make test` (whole suite).
+# Both create .venv on first use and install everything from requirements*.txt.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+OUT    ?= results
+
+.PHONY: demo test bench install clean
+
+$(STAMP): requirements.txt requirements-test.txt setup.py
+	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "Python 3.11+ required, found " + sys.version' 
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements-test.txt
+	$(BIN)/python -m pip install --quiet --no-deps -e .
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/awoisv-model-study --out $(OUT)/model_study
+
+# pytest exit code 5 (nothing collected) counts as a failure, not a pass.
+test: $(STAMP)
+	tools/in_private_netns.sh $(BIN)/python -m pytest -q test; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
+
+bench: $(STAMP)
+	$(BIN)/python -m benchmarks.run --out $(OUT)/bench
+
+clean:
+	rm -rf $(VENV) build install log $(OUT)
