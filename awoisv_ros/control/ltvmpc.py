@@ -1,0 +1,177 @@
+"""LTV-MPC on OSQP: linearise the Frenet model at the current point, exact ZOH, one QP per step.
+
+The same class runs the nominal LTVMPC; awoisv_ros.control.tube_mpc adds the tube feedback.
+Per step: validate -> linearise (casadi, one point) -> ZOH (scipy expm; curvature of each stage
+enters the affine term) -> update the persistent OSQP problem -> solve -> project the input into
+the exact LoSM set -> wheel angles. A failed solve reuses the previous plan shifted in time for up
+to `max_fallback_steps` steps, then asks for a safe stop.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import kinematics
+from ..vehicle import VehicleParams
+from .config import MpcConfig
+from .discretization import zoh
+from .prediction_model import NX, FrenetModel
+from .qp import MpcQp, QpWeights
+from .types import Command, MeasuredState, SolveStatus, validate_inputs
+
+S, D, E_PSI, BETA, R = range(5)
+
+
+def losm_theta_limit(beta_r, half_width: float):
+    """Largest |theta_R| (rad) keeping |C0| = |cot(theta_R) cos(beta_R)| >= half_width (m)."""
+    return np.arctan(np.cos(beta_r) / half_width)
+
+
+def losm_tangent(beta0: float, half_width: float) -> tuple[float, float]:
+    """(a, b) of the LoSM bound |theta_R| <= a + b beta_R linearised at beta0.
+
+    The exact set {|theta| <= atan(cos(beta)/h)} is convex (atan(cos/h) is concave on
+    (-pi/2, pi/2)), so its tangent half-planes contain it; the first-order error at |beta - beta0|
+    = 0.1 rad is below 0.004 rad and is covered by `losm_margin` on h. The applied input is
+    projected onto the exact set afterwards.
+    """
+    c = math.cos(beta0)
+    g = math.atan(c / half_width)
+    slope = (-math.sin(beta0) / half_width) / (1.0 + (c / half_width) ** 2)
+    return g - slope * beta0, slope
+
+
+class LtvMpc:
+    """Nominal LTVMPC (paper Sec. 4.2) with the Frenet model of SPEC.md."""
+
+    name = "ltvmpc"
+
+    def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
+                 model: FrenetModel | None = None):
+        self.vehicle = vehicle
+        self.cfg = cfg = config or MpcConfig()
+        self.n = cfg.horizon
+        self.model = model or FrenetModel(vehicle)
+        self._weights = QpWeights(np.asarray(cfg.q_diag), np.asarray(cfg.r_diag),
+                                  np.asarray(cfg.pf_diag), cfg.slack_quadratic, cfg.slack_linear)
+        settings = dict(eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter,
+                        time_limit=cfg.osqp_time_limit or 1e10, warm_starting=True, polishing=False,
+                        verbose=False, check_termination=5)
+        self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings)
+        self._losm_h = vehicle.half_track + cfg.losm_margin
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the previous plan and input (start of a run)."""
+        self.u_applied = np.zeros(2)
+        self.wheel_angles = np.zeros(self.vehicle.n_wheels)
+        self._plan_u: np.ndarray | None = None
+        self._plan_x: np.ndarray | None = None
+        self._fallback_steps = 0
+
+    # ---- hooks for the tube variants ------------------------------------------------------------
+    def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
+        return x_meas
+
+    def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
+        return np.zeros(2)
+
+    def _tightening(self) -> dict:
+        return dict(beta=0.0, r=0.0, u=np.zeros(2), theta=0.0)
+
+    def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
+        """Called with the nominal input and the control-period discretisation."""
+
+    def _tube_info(self):
+        return None, None
+
+    # ---- main step -------------------------------------------------------------------------------
+    def step(self, meas: MeasuredState, ref) -> Command:
+        """One control step: measured state relative to the path and the reference over the
+        horizon (kappa, e_psi_ref sampled at the N+1 MPC stages)."""
+        t0 = time.perf_counter()
+        reason = validate_inputs(meas, ref, self.n, self.cfg)
+        if reason:
+            return self._safe_command(reason, SolveStatus.REJECTED_INPUT, t0)
+        cfg, n = self.cfg, self.n
+        x_meas = meas.as_array()
+        v = float(meas.v)
+        x_init = self._initial_state(x_meas)
+        u_lin = self._project(self.u_applied)
+        kappa = np.asarray(ref.kappa, dtype=float)[:n + 1]
+        e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
+        f0, a, b = self.model.linearize(x_init, u_lin, kappa[0], v)
+        f0, a, b = f0[0], a[0], b[0]
+        c = f0 - a @ x_init - b @ u_lin
+        ad, bd, cd = zoh(a, b, c, [cfg.mpc_period, cfg.control_period])
+        c_stages = np.tile(cd[0], (n, 1))
+        # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)
+        denom = 1.0 - kappa[:n] * x_init[D]
+        ds_k = v * math.cos(x_init[E_PSI] + x_init[BETA]) / np.where(np.abs(denom) < 0.1, 0.1, denom)
+        c_stages[:, S] += (ds_k - ds_k[0]) * cfg.mpc_period
+        c_stages[:, E_PSI] -= (kappa[:n] * ds_k - kappa[0] * ds_k[0]) * cfg.mpc_period
+        x_ref = np.zeros((n + 1, NX))
+        x_ref[:, E_PSI] = e_ref
+        u_ref = np.zeros((n, 2))
+        if cfg.input_reference == "feedforward":
+            u_ref[:, 0] = np.arctan(kappa[:n])
+            u_ref[:, 1] = -e_ref[:n]
+        tight = self._tightening()
+        limit = cfg.input_limit - tight["u"]
+        losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
+        c_delta = kinematics.wheel_angle_jacobian(u_lin[0], u_lin[1], self.vehicle.wheel_positions)
+        self.qp.update(x_init=x_init, ad=ad[0], bd=bd[0], c=c_stages, x_ref=x_ref, u_ref=u_ref,
+                       u_lo=-limit, u_hi=limit, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
+                       r_max=max(cfg.r_max - tight["r"], 0.0),
+                       terminal_halfwidth=(cfg.terminal_d, cfg.terminal_e_psi),
+                       losm_a=losm_a - tight["theta"], losm_b=losm_b, c_delta=c_delta,
+                       u_prev=u_lin, rate_bound=cfg.steer_rate_max * cfg.mpc_period)
+        sol = self.qp.solve()
+        if sol.ok:
+            status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
+            self._plan_u, self._plan_x = sol.u.copy(), sol.x.copy()
+            self._fallback_steps = 0
+            u_nominal, reason, predicted = sol.u[0], "", sol.x
+        else:
+            plan = self._shifted_plan()
+            if plan is None:
+                return self._safe_command(f"solver: {sol.status}; no previous plan to fall back on",
+                                          SolveStatus.SAFE_STOP, t0, sol)
+            u_nominal, predicted = plan
+            status, reason = SolveStatus.SHIFTED_PREVIOUS, f"solver: {sol.status}"
+        self._after_solve(x_init, u_nominal, ad[1], bd[1], cd[1])
+        u = self._project(u_nominal + self._feedback(x_meas))
+        return self._emit(u, status, sol, t0, reason, predicted)
+
+    # ---- helpers ---------------------------------------------------------------------------------
+    def _project(self, u) -> np.ndarray:
+        """Clip u into the input box and the exact LoSM set (|C0| >= M/2 + margin)."""
+        lim = self.cfg.input_limit
+        beta_r = float(np.clip(u[1], -lim, lim))
+        theta_max = float(losm_theta_limit(beta_r, self._losm_h))
+        return np.array([float(np.clip(u[0], -theta_max, theta_max)), beta_r])
+
+    def _shifted_plan(self):
+        if self._plan_u is None or self._fallback_steps >= self.cfg.max_fallback_steps:
+            return None
+        self._fallback_steps += 1
+        elapsed = self._fallback_steps * self.cfg.control_period
+        k = min(int(elapsed / self.cfg.mpc_period), self.n - 1)
+        return self._plan_u[k], self._plan_x
+
+    def _emit(self, u, status, sol, t0, reason, predicted) -> Command:
+        delta = kinematics.wheel_angles(u[0], u[1], self.vehicle.wheel_positions,
+                                        previous=self.wheel_angles)
+        self.u_applied, self.wheel_angles = u, delta
+        e, e_fb = self._tube_info()
+        return Command(float(u[0]), float(u[1]), delta, status, sol.iterations, sol.solve_time_s,
+                       time.perf_counter() - t0, reason, False, sol.slack_max if sol.ok else 0.0,
+                       predicted, e, e_fb)
+
+    def _safe_command(self, reason, status, t0, sol=None) -> Command:
+        """Hold the last wheel angles and ask for deceleration to standstill."""
+        return Command(float(self.u_applied[0]), float(self.u_applied[1]), self.wheel_angles.copy(),
+                       status, sol.iterations if sol else 0, sol.solve_time_s if sol else 0.0,
+                       time.perf_counter() - t0, reason, True)

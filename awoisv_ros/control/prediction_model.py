@@ -1,0 +1,110 @@
+"""Frenet-frame prediction model of the MPC (SPEC.md "Frenet predictive model (corrected)").
+
+State x = [s, d, e_psi, beta, r] (m, m, rad, rad, rad/s), input u = [theta_R, beta_R] (rad),
+parameters p = [kappa (1/m), v (m/s), w (-)]: path curvature at the stage, forward speed held over
+the horizon, and the low-speed hand-over weight w = dynamics.handover_weight(v):
+
+    ds/dt     = v cos(e_psi + beta) / (1 - kappa d)
+    dd/dt     = v sin(e_psi + beta)
+    de_psi/dt = r - kappa ds/dt
+    dbeta/dt  = w [ (1/(m v)) sum Fy cos(delta - beta) - r ] + (1 - w) (beta_R - beta) / tau
+    dr/dt     = w [ (1/Iz) sum Fy (x cos delta + y sin delta) ] + (1 - w) (v tan(theta_R) - r) / tau
+
+with delta = wheel angles of (theta_R, beta_R), Fx neglected, the Fiala tire at static loads.
+Built symbolically with casadi once; `linearize` returns exact (automatic) Jacobians.
+"""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .. import dynamics
+from ..vehicle import VehicleParams
+
+NX, NU, NP = 5, 2, 3
+STATE_NAMES = ("s", "d", "e_psi", "beta", "r")
+INPUT_NAMES = ("theta_R", "beta_R")
+
+
+def _fiala(alpha, fz, c, mu):
+    fymax = mu * fz
+    t = ca.tan(alpha)
+    brush = -c * t + c**2 / (3 * fymax) * ca.fabs(t) * t - c**3 / (27 * fymax**2) * t**3
+    return ca.if_else(ca.fabs(t) >= 3 * fymax / c, -fymax * ca.sign(alpha), brush)
+
+
+def frenet_rhs_expr(vehicle: VehicleParams, x, u, p):
+    """casadi expression of the Frenet model right-hand side."""
+    _, d, e_psi, beta, r = (x[i] for i in range(NX))
+    theta_r, beta_r = u[0], u[1]
+    kappa, v, w = p[0], p[1], p[2]
+    pos = vehicle.wheel_positions
+    fz = vehicle.static_wheel_loads
+    v_safe = ca.if_else(v >= 0, 1, -1) * ca.fmax(ca.fabs(v), dynamics.HANDOVER_SPEED[0])
+    vx, vy = v_safe * ca.cos(beta), v_safe * ca.sin(beta)
+    st, ct, sb, cb = ca.sin(theta_r), ca.cos(theta_r), ca.sin(beta_r), ca.cos(beta_r)
+    fy_body_x = 0
+    fy_body_y = 0
+    moment = 0
+    for i in range(vehicle.n_wheels):
+        xi, yi = float(pos[i, 0]), float(pos[i, 1])
+        delta = ca.atan((xi * st + sb * ct) / (cb * ct - yi * st))
+        cd, sd = ca.cos(delta), ca.sin(delta)
+        v_wx, v_wy = vx - r * yi, vy + r * xi
+        v_lon = v_wx * cd + v_wy * sd
+        v_lat = -v_wx * sd + v_wy * cd
+        alpha = ca.atan(v_lat / ca.fmax(ca.fabs(v_lon), dynamics.SLIP_SPEED_FLOOR))
+        fy = _fiala(alpha, float(fz[i]), vehicle.cornering_stiffness, vehicle.friction_coefficient)
+        fy_body_x += -fy * sd
+        fy_body_y += fy * cd
+        moment += fy * (xi * cd + yi * sd)
+    m, iz, tau = vehicle.mass, vehicle.yaw_inertia, dynamics.KINEMATIC_TIME_CONSTANT
+    dbeta_dyn = (-fy_body_x * ca.sin(beta) + fy_body_y * ca.cos(beta)) / (m * v_safe) - r
+    dr_dyn = moment / iz
+    dbeta = w * dbeta_dyn + (1 - w) * (beta_r - beta) / tau
+    dr = w * dr_dyn + (1 - w) * (v * ca.tan(theta_r) - r) / tau
+    ds = v * ca.cos(e_psi + beta) / (1 - kappa * d)
+    return ca.vertcat(ds, v * ca.sin(e_psi + beta), r - kappa * ds, dbeta, dr)
+
+
+class FrenetModel:
+    """Numeric and linearised Frenet model for one vehicle (casadi functions built once)."""
+
+    def __init__(self, vehicle: VehicleParams):
+        self.vehicle = vehicle
+        x = ca.SX.sym("x", NX)
+        u = ca.SX.sym("u", NU)
+        p = ca.SX.sym("p", NP)
+        f = frenet_rhs_expr(vehicle, x, u, p)
+        self.rhs = ca.Function("frenet_rhs", [x, u, p], [f])
+        self.jacobian = ca.Function("frenet_jac", [x, u, p],
+                                    [f, ca.jacobian(f, x), ca.jacobian(f, u)])
+        self._jac_maps: dict[int, ca.Function] = {}
+
+    @staticmethod
+    def parameters(kappa, v) -> np.ndarray:
+        """Parameter vector(s) [kappa, v, w] for curvature(s) kappa (1/m) and speed v (m/s)."""
+        kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
+        w = dynamics.handover_weight(v)
+        return np.vstack([kappa, np.full_like(kappa, v), np.full_like(kappa, w)])
+
+    def f(self, x, u, kappa, v) -> np.ndarray:
+        return np.asarray(self.rhs(x, u, self.parameters(kappa, v)[:, 0])).ravel()
+
+    def linearize(self, x0, u0, kappa, v):
+        """Continuous-time (f0, A, B) at (x0, u0) for each stage curvature in `kappa` (n,).
+
+        x0: (n, NX) or (NX,), u0: (n, NU) or (NU,). Returns f0 (n, NX), A (n, NX, NX), B (n, NX, NU).
+        """
+        kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
+        n = kappa.size
+        xs = np.broadcast_to(np.asarray(x0, dtype=float), (n, NX)).T
+        us = np.broadcast_to(np.asarray(u0, dtype=float), (n, NU)).T
+        fmap = self._jac_maps.get(n)
+        if fmap is None:
+            fmap = self._jac_maps[n] = self.jacobian.map(n)
+        f0, a, b = fmap(xs, us, self.parameters(kappa, v))
+        f0 = np.asarray(f0).T
+        a = np.asarray(a).reshape(NX, n, NX).transpose(1, 0, 2)
+        b = np.asarray(b).reshape(NX, n, NU).transpose(1, 0, 2)
+        return f0, a, b

@@ -1,0 +1,264 @@
+"""The MPC quadratic program on OSQP, built once with a fixed sparsity pattern.
+
+Decision vector z = [x_0..x_N (NX each), u_0..u_{N-1} (NU each), eps_beta_1..N, eps_r_1..N, eps_f]:
+states x = [s, d, e_psi, beta, r], inputs u = [theta_R, beta_R], slacks of the soft constraints.
+
+    min  sum_k |x_k - xref_k|_Q^2 + |u_k - uref_k|_R^2 + |x_N - xref_N|_Pf^2
+         + sum(w2 eps^2 + w1 eps)
+    s.t. x_0 = x_init,  x_{k+1} = Ad x_k + Bd u_k + c_k
+         |beta_k - beta_R,k'| <= beta_band + eps_beta_k        (soft, k' = min(k, N-1))
+         |r_k| <= r_max + eps_r_k                                (soft)
+         terminal set |d_N| <= d_f + eps_f, |e_N - eref_N| <= e_f + eps_f   (soft)
+         u_lo <= u_k <= u_hi                                     (hard boxes)
+         |theta_R,k| <= a + b beta_R,k                           (LoSM, convexified: hard)
+         |C_delta (u_k - u_{k-1})| <= omega_max T_mpc            (steering rate, u_{-1} = u_prev)
+
+Each step only values change: `update` writes q, l, u and the A-matrix values in place through a
+precomputed index map (no setup, no sparse rebuild); OSQP keeps its workspace and warm start.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from .prediction_model import NU, NX
+
+BETA, R_RATE, D, E_PSI = 3, 4, 1, 2
+INF = np.inf
+
+
+@dataclass(frozen=True)
+class QpWeights:
+    """Diagonal weights: q (NX,), r (NU,), pf (NX,), slack quadratic/linear weights."""
+
+    q: np.ndarray
+    r: np.ndarray
+    pf: np.ndarray
+    slack_quadratic: float
+    slack_linear: float
+
+
+@dataclass(frozen=True)
+class QpSolution:
+    """Raw OSQP outcome: status string, iterations, solve time (s) and the primal split up."""
+
+    status: str
+    ok: bool
+    iterations: int
+    solve_time_s: float
+    x: np.ndarray          # (N+1, NX)
+    u: np.ndarray          # (N, NU)
+    slack_max: float       # largest soft-constraint violation (rad, rad/s or m)
+
+
+class _EntryTable:
+    """COO entries collected group by group, mapped to positions in the CSC data array."""
+
+    def __init__(self):
+        self.rows: list[np.ndarray] = []
+        self.cols: list[np.ndarray] = []
+        self.vals: list[np.ndarray] = []
+        self.count = 0
+
+    def add(self, rows, cols, vals) -> slice:
+        rows, cols = np.asarray(rows).ravel(), np.asarray(cols).ravel()
+        vals = np.broadcast_to(np.asarray(vals, dtype=float), rows.shape).ravel()
+        self.rows.append(rows)
+        self.cols.append(cols)
+        self.vals.append(vals.copy())
+        start = self.count
+        self.count += rows.size
+        return slice(start, self.count)
+
+    def to_csc(self, shape):
+        rows, cols = np.concatenate(self.rows), np.concatenate(self.cols)
+        ids = np.arange(1, self.count + 1, dtype=float)
+        mat = sp.csc_matrix((ids, (rows, cols)), shape=shape)
+        if mat.nnz != self.count:
+            raise RuntimeError("duplicate entries in the QP sparsity pattern")
+        perm = mat.data.astype(np.int64) - 1
+        values = np.concatenate(self.vals)
+        mat.data = values[perm]
+        return mat, values, perm
+
+
+class MpcQp:
+    """The OSQP problem for a horizon of n stages and n_wheels steering-rate rows per stage."""
+
+    def __init__(self, horizon: int, n_wheels: int, weights: QpWeights, osqp_settings: dict):
+        n = self.n = int(horizon)
+        self.n_wheels = n_wheels
+        self.ix = lambda k, i: k * NX + i
+        self.iu0 = NX * (n + 1)
+        self.iu = lambda k, j: self.iu0 + k * NU + j
+        self.ieb0 = self.iu0 + NU * n
+        self.ier0 = self.ieb0 + n
+        self.ief = self.ier0 + n
+        self.nz = self.ief + 1
+        self._build_cost(weights)
+        self._build_constraints()
+        self.solver = osqp.OSQP()
+        self.solver.setup(self.p_mat, self.q, self.a_mat, self.l, self.u, **osqp_settings)
+
+    # ---- construction -------------------------------------------------------------------------
+    def _build_cost(self, w: QpWeights) -> None:
+        n = self.n
+        diag = np.zeros(self.nz)
+        for k in range(n):
+            diag[self.ix(k, 0):self.ix(k, 0) + NX] = w.q
+            diag[self.iu(k, 0):self.iu(k, 0) + NU] = w.r
+        diag[self.ix(n, 0):self.ix(n, 0) + NX] = w.pf
+        diag[self.ieb0:] = w.slack_quadratic
+        self.weights = w
+        self.p_mat = sp.diags(2.0 * diag).tocsc()  # OSQP minimises 1/2 z'Pz + q'z
+        self.q = np.zeros(self.nz)
+        self.q[self.ieb0:] = w.slack_linear
+
+    def _build_constraints(self) -> None:
+        n, nw = self.n, self.n_wheels
+        t = _EntryTable()
+        row = 0
+        lo, hi = [], []
+
+        def bounds(count, lo_val=0.0, hi_val=0.0):
+            lo.append(np.full(count, lo_val))
+            hi.append(np.full(count, hi_val))
+
+        # initial state
+        self.r_init = slice(row, row + NX)
+        t.add(np.arange(NX) + row, [self.ix(0, i) for i in range(NX)], 1.0)
+        bounds(NX)
+        row += NX
+        # dynamics: x_{k+1} - Ad x_k - Bd u_k = c_k
+        self.r_dyn = slice(row, row + NX * n)
+        a_slices, b_slices = [], []
+        for k in range(n):
+            r0 = row + NX * k
+            t.add(r0 + np.arange(NX), [self.ix(k + 1, i) for i in range(NX)], 1.0)
+            rr, cc = np.meshgrid(r0 + np.arange(NX), [self.ix(k, i) for i in range(NX)], indexing="ij")
+            a_slices.append(t.add(rr, cc, -1.0))
+            rr, cc = np.meshgrid(r0 + np.arange(NX), [self.iu(k, j) for j in range(NU)], indexing="ij")
+            b_slices.append(t.add(rr, cc, -1.0))
+        bounds(NX * n)
+        row += NX * n
+        # beta band (soft): beta_k - beta_R,k' +- eps
+        self.r_beta = slice(row, row + 2 * n)
+        for k in range(1, n + 1):
+            kp = min(k, n - 1)
+            for sign in (1.0, -1.0):
+                t.add([row] * 3, [self.ix(k, BETA), self.iu(kp, 1), self.ieb0 + k - 1], [1.0, -1.0, sign])
+                row += 1
+        bounds(2 * n)
+        # yaw rate (soft)
+        self.r_yaw = slice(row, row + 2 * n)
+        for k in range(1, n + 1):
+            for sign in (1.0, -1.0):
+                t.add([row] * 2, [self.ix(k, R_RATE), self.ier0 + k - 1], [1.0, sign])
+                row += 1
+        bounds(2 * n)
+        # terminal set (soft): d_N +- eps_f, e_N +- eps_f
+        self.r_term = slice(row, row + 4)
+        for state in (D, E_PSI):
+            for sign in (1.0, -1.0):
+                t.add([row] * 2, [self.ix(n, state), self.ief], [1.0, sign])
+                row += 1
+        bounds(4)
+        # slacks >= 0
+        n_slack = self.nz - self.ieb0
+        t.add(row + np.arange(n_slack), self.ieb0 + np.arange(n_slack), 1.0)
+        bounds(n_slack, 0.0, INF)
+        row += n_slack
+        # input boxes
+        self.r_ubox = slice(row, row + NU * n)
+        t.add(row + np.arange(NU * n), self.iu0 + np.arange(NU * n), 1.0)
+        bounds(NU * n)
+        row += NU * n
+        # LoSM half-planes: theta - b beta <= a ; theta + b beta >= -a
+        self.r_losm = slice(row, row + 2 * n)
+        losm_slices = []
+        for k in range(n):
+            for sign in (-1.0, 1.0):
+                t.add([row], [self.iu(k, 0)], 1.0)
+                losm_slices.append(t.add([row], [self.iu(k, 1)], sign))
+                row += 1
+        bounds(2 * n)
+        # steering rate: C (u_k - u_{k-1})
+        self.r_rate = slice(row, row + nw * n)
+        rate_now, rate_prev = [], []
+        for k in range(n):
+            rr = np.repeat(row + np.arange(nw), NU)
+            cols = np.tile([self.iu(k, 0), self.iu(k, 1)], nw)
+            rate_now.append(t.add(rr, cols, 1.0))
+            if k > 0:
+                cols = np.tile([self.iu(k - 1, 0), self.iu(k - 1, 1)], nw)
+                rate_prev.append(t.add(rr, cols, -1.0))
+            row += nw
+        bounds(nw * n)
+        self.n_rows = row
+        self.a_mat, self._values, self._perm = t.to_csc((row, self.nz))
+        self.l, self.u = np.concatenate(lo), np.concatenate(hi)
+        self._a_idx = np.concatenate([np.arange(s.start, s.stop) for s in a_slices])
+        self._b_idx = np.concatenate([np.arange(s.start, s.stop) for s in b_slices])
+        self._losm_idx = np.array([s.start for s in losm_slices])
+        self._losm_sign = np.tile([-1.0, 1.0], n)
+        self._rate_now_idx = np.concatenate([np.arange(s.start, s.stop) for s in rate_now])
+        self._rate_prev_idx = np.concatenate([np.arange(s.start, s.stop) for s in rate_prev])
+
+    # ---- per-step update -----------------------------------------------------------------------
+    def update(self, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_band, r_max,
+               terminal_halfwidth, losm_a, losm_b, c_delta, u_prev, rate_bound) -> None:
+        """Write this step's numbers. ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
+        x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,); beta_band, r_max scalars (tightened);
+        terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a + losm_b beta (beta rows sign-mirrored);
+        c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| per stage (rad)."""
+        n, w = self.n, self.weights
+        vals = self._values
+        vals[self._a_idx] = np.tile(-ad.ravel(), n)
+        vals[self._b_idx] = np.tile(-bd.ravel(), n)
+        vals[self._losm_idx] = self._losm_sign * losm_b
+        vals[self._rate_now_idx] = np.tile(c_delta.ravel(), n)
+        vals[self._rate_prev_idx] = np.tile(-c_delta.ravel(), n - 1)
+        q = self.q
+        for k in range(n):
+            q[self.ix(k, 0):self.ix(k, 0) + NX] = -2.0 * w.q * x_ref[k]
+            q[self.iu(k, 0):self.iu(k, 0) + NU] = -2.0 * w.r * u_ref[k]
+        q[self.ix(n, 0):self.ix(n, 0) + NX] = -2.0 * w.pf * x_ref[n]
+        lo, hi = self.l, self.u
+        lo[self.r_init] = hi[self.r_init] = x_init
+        lo[self.r_dyn] = hi[self.r_dyn] = c.ravel()
+        lo[self.r_beta] = np.tile([-beta_band, -INF], n)
+        hi[self.r_beta] = np.tile([INF, beta_band], n)
+        lo[self.r_yaw] = np.tile([-r_max, -INF], n)
+        hi[self.r_yaw] = np.tile([INF, r_max], n)
+        d_f, e_f = terminal_halfwidth
+        e_ref_n = x_ref[n, E_PSI]
+        lo[self.r_term] = [-d_f, -INF, e_ref_n - e_f, -INF]
+        hi[self.r_term] = [INF, d_f, INF, e_ref_n + e_f]
+        lo[self.r_ubox] = np.tile(u_lo, n)
+        hi[self.r_ubox] = np.tile(u_hi, n)
+        lo[self.r_losm] = np.tile([-INF, -losm_a], n)
+        hi[self.r_losm] = np.tile([losm_a, INF], n)
+        prev_rate = c_delta @ u_prev
+        lo_rate = np.full((n, self.n_wheels), -rate_bound)
+        hi_rate = np.full((n, self.n_wheels), rate_bound)
+        lo_rate[0] += prev_rate
+        hi_rate[0] += prev_rate
+        lo[self.r_rate] = lo_rate.ravel()
+        hi[self.r_rate] = hi_rate.ravel()
+        self.solver.update(q=q, l=lo, u=hi, Ax=vals[self._perm])
+
+    def solve(self) -> QpSolution:
+        t0 = time.perf_counter()
+        res = self.solver.solve(raise_error=False)
+        elapsed = time.perf_counter() - t0
+        status = str(res.info.status)
+        ok = status in ("solved", "solved inaccurate") and res.x is not None and np.all(np.isfinite(res.x))
+        z = res.x if ok else np.full(self.nz, np.nan)
+        x = z[:self.iu0].reshape(self.n + 1, NX)
+        u = z[self.iu0:self.ieb0].reshape(self.n, NU)
+        slack = float(np.max(z[self.ieb0:])) if ok else float("nan")
+        return QpSolution(status, ok, int(res.info.iter), elapsed, x, u, slack)

@@ -1,0 +1,98 @@
+"""Controller inputs and outputs shared by all five controllers."""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MeasuredState:
+    """Vehicle state relative to the path: s, d (m, d > 0 left), e_psi = psi - psi_path (rad),
+    sideslip beta (rad), yaw rate r (rad/s), forward speed v (m/s, < 0 reversing)."""
+
+    s: float
+    d: float
+    e_psi: float
+    beta: float
+    r: float
+    v: float
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.s, self.d, self.e_psi, self.beta, self.r], dtype=float)
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Path data over the horizon, sampled at the MPC stages k = 0..N: curvature (1/m) and
+    reference relative heading (rad). Any object with these two attributes is accepted."""
+
+    kappa: np.ndarray
+    e_psi_ref: np.ndarray
+
+
+class SolveStatus(str, enum.Enum):
+    SOLVED = "solved"
+    SOLVED_INACCURATE = "solved_inaccurate"
+    SHIFTED_PREVIOUS = "shifted_previous"   # solver failed: previous plan, shifted in time
+    REJECTED_INPUT = "rejected_input"       # measurement or reference refused: safe command
+    SAFE_STOP = "safe_stop"                 # repeated failures: safe command
+
+
+@dataclass(frozen=True)
+class Command:
+    """One control step's output. Angles in rad; times in s. `safe_stop` asks the speed loop to
+    decelerate to standstill while the wheel angles are held."""
+
+    theta_R: float
+    beta_R: float
+    wheel_angles: np.ndarray
+    status: SolveStatus
+    iterations: int = 0
+    solve_time_s: float = 0.0
+    step_time_s: float = 0.0
+    reason: str = ""
+    safe_stop: bool = False
+    slack_max: float = 0.0
+    predicted_states: np.ndarray | None = None   # (N+1, 5) nominal prediction
+    tube_error: np.ndarray | None = None         # e = x - x_bar (5,)
+    feedback_error: np.ndarray | None = None     # error actually fed back (raw or filtered) (5,)
+
+    @property
+    def solved(self) -> bool:
+        return self.status in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE)
+
+
+def validate_inputs(meas, ref, horizon: int, cfg) -> str:
+    """Reason why (meas, ref) cannot be used, or '' when they are fine."""
+    if not isinstance(meas, MeasuredState):
+        return f"measured state must be a MeasuredState, got {type(meas).__name__}"
+    values = (meas.s, meas.d, meas.e_psi, meas.beta, meas.r, meas.v)
+    if not all(isinstance(v, (int, float, np.floating)) and math.isfinite(v) for v in values):
+        return "measured state has NaN/Inf or non-numeric values"
+    if abs(meas.d) > cfg.max_abs_d:
+        return f"|d| = {abs(meas.d):.2f} m exceeds max_abs_d = {cfg.max_abs_d} m"
+    if abs(meas.e_psi) > math.pi + 1e-9:
+        return f"e_psi = {meas.e_psi:.3f} rad is not wrapped to [-pi, pi]"
+    if abs(meas.beta) >= math.pi / 2:
+        return f"|beta| = {abs(meas.beta):.3f} rad is outside (-pi/2, pi/2)"
+    if abs(meas.r) > cfg.max_abs_r:
+        return f"|r| = {abs(meas.r):.2f} rad/s exceeds max_abs_r = {cfg.max_abs_r}"
+    if abs(meas.v) > cfg.max_abs_speed:
+        return f"|v| = {abs(meas.v):.2f} m/s exceeds max_abs_speed = {cfg.max_abs_speed}"
+    try:
+        kappa = np.asarray(ref.kappa, dtype=float)
+        e_ref = np.asarray(ref.e_psi_ref, dtype=float)
+    except (AttributeError, TypeError, ValueError):
+        return "reference must provide numeric arrays kappa and e_psi_ref"
+    if kappa.ndim != 1 or e_ref.ndim != 1 or kappa.size < horizon + 1 or e_ref.size < horizon + 1:
+        return f"reference arrays must be 1-D with at least {horizon + 1} samples"
+    if not (np.all(np.isfinite(kappa[:horizon + 1])) and np.all(np.isfinite(e_ref[:horizon + 1]))):
+        return "reference has NaN/Inf values"
+    if np.any(np.abs(e_ref[:horizon + 1]) >= math.pi / 2):
+        return "reference relative heading outside (-pi/2, pi/2)"
+    if np.any(np.abs(kappa[:horizon + 1]) > 1.0):
+        return "reference curvature above 1 1/m"
+    return ""
