@@ -27,10 +27,15 @@ def fiala_lateral_force(alpha, fz, cornering_stiffness, mu, fx=0.0) -> np.ndarra
     if not (np.isfinite(mu) and mu >= 0):
         raise ValueError("fiala_lateral_force: mu must be non-negative and finite")
     fz = np.asarray(fz, dtype=float)
+    fx = np.asarray(fx, dtype=float)
     if not np.all(np.isfinite(fz)):
         raise ValueError("fiala_lateral_force: fz must be finite")
+    if not np.all(np.isfinite(fx)):
+        raise ValueError("fiala_lateral_force: fx must be finite")
     c = float(cornering_stiffness)
-    fymax = np.broadcast_to(fiala_max_lateral_force(fz, mu, fx), np.broadcast(alpha, fz).shape)
+    shape = np.broadcast_shapes(alpha.shape, fz.shape, fx.shape)
+    alpha = np.broadcast_to(alpha, shape)
+    fymax = np.broadcast_to(fiala_max_lateral_force(fz, mu, fx), shape)
     has_grip = fymax > 0.0
     f = np.where(has_grip, fymax, 1.0)
     t = np.tan(np.clip(alpha, -0.5 * np.pi + 1e-9, 0.5 * np.pi - 1e-9))

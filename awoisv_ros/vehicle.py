@@ -59,6 +59,7 @@ class VehicleParams:
             object.__setattr__(self, f.name, value)
         if self.steer_max > math.pi / 2 + 1e-12:
             raise ValueError(f"steer_max: must be <= pi/2, got {self.steer_max}")
+        self.static_wheel_loads  # validates that every static axle load is positive
 
     @classmethod
     def from_dict(cls, data: dict) -> "VehicleParams":
@@ -80,7 +81,7 @@ class VehicleParams:
         path = Path(path)
         try:
             data = yaml.safe_load(path.read_text())
-        except OSError as exc:
+        except (OSError, yaml.YAMLError) as exc:
             raise ValueError(f"cannot read vehicle file {path}: {exc}") from None
         if isinstance(data, dict) and "vehicle" in data:
             data = data["vehicle"]
@@ -133,5 +134,5 @@ class VehicleParams:
         a, b = np.linalg.solve(lhs, [self.mass * GRAVITY, 0.0])
         axle_loads = a + b * x
         if np.any(axle_loads <= 0.0):
-            raise ValueError(f"axle_x: CG lies outside the axle span, static axle loads {axle_loads}")
+            raise ValueError(f"axle_x: layout gives a non-positive static axle load {axle_loads} N")
         return np.repeat(axle_loads / 2.0, 2)

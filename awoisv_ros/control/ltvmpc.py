@@ -59,7 +59,7 @@ class LtvMpc:
         settings = dict(eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter,
                         time_limit=cfg.osqp_time_limit or 1e10, warm_starting=True, polishing=False,
                         verbose=False, check_termination=5)
-        self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings)
+        self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings, cfg.accept_residual)
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self.reset()
 
@@ -67,6 +67,7 @@ class LtvMpc:
         """Forget the previous plan and input (start of a run)."""
         self.u_applied = np.zeros(2)
         self.wheel_angles = np.zeros(self.vehicle.n_wheels)
+        self._speed = 0.0
         self._plan_u: np.ndarray | None = None
         self._plan_x: np.ndarray | None = None
         self._fallback_steps = 0
@@ -78,7 +79,12 @@ class LtvMpc:
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
         return np.zeros(2)
 
-    def _tightening(self) -> dict:
+    def _previous_input(self) -> np.ndarray:
+        """Input the model is linearised about and the steering-rate rows start from."""
+        return self.u_applied
+
+    def _tightening(self, losm_b: float) -> dict:
+        """Constraint tightening of the nominal problem (tube variants): beta band, r, inputs, LoSM."""
         return dict(beta=0.0, r=0.0, u=np.zeros(2), theta=0.0)
 
     def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
@@ -97,9 +103,9 @@ class LtvMpc:
             return self._safe_command(reason, SolveStatus.REJECTED_INPUT, t0)
         cfg, n = self.cfg, self.n
         x_meas = meas.as_array()
-        v = float(meas.v)
+        v = self._speed = float(meas.v)
         x_init = self._initial_state(x_meas)
-        u_lin = self._project(self.u_applied)
+        u_lin = self._project(self._previous_input())
         kappa = np.asarray(ref.kappa, dtype=float)[:n + 1]
         e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
         f0, a, b = self.model.linearize(x_init, u_lin, kappa[0], v)
@@ -118,9 +124,9 @@ class LtvMpc:
         if cfg.input_reference == "feedforward":
             u_ref[:, 0] = np.arctan(kappa[:n])
             u_ref[:, 1] = -e_ref[:n]
-        tight = self._tightening()
-        limit = cfg.input_limit - tight["u"]
         losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
+        tight = self._tightening(losm_b)
+        limit = cfg.input_limit - tight["u"]
         c_delta = kinematics.wheel_angle_jacobian(u_lin[0], u_lin[1], self.vehicle.wheel_positions)
         self.qp.update(x_init=x_init, ad=ad[0], bd=bd[0], c=c_stages, x_ref=x_ref, u_ref=u_ref,
                        u_lo=-limit, u_hi=limit, beta_band=max(cfg.beta_band - tight["beta"], 0.0),

@@ -89,9 +89,11 @@ class _EntryTable:
 class MpcQp:
     """The OSQP problem for a horizon of n stages and n_wheels steering-rate rows per stage."""
 
-    def __init__(self, horizon: int, n_wheels: int, weights: QpWeights, osqp_settings: dict):
+    def __init__(self, horizon: int, n_wheels: int, weights: QpWeights, osqp_settings: dict,
+                 accept_residual: float = 0.0):
         n = self.n = int(horizon)
         self.n_wheels = n_wheels
+        self.accept_residual = accept_residual
         self.ix = lambda k, i: k * NX + i
         self.iu0 = NX * (n + 1)
         self.iu = lambda k, j: self.iu0 + k * NU + j
@@ -256,7 +258,12 @@ class MpcQp:
         res = self.solver.solve(raise_error=False)
         elapsed = time.perf_counter() - t0
         status = str(res.info.status)
-        ok = status in ("solved", "solved inaccurate") and res.x is not None and np.all(np.isfinite(res.x))
+        finite = res.x is not None and np.all(np.isfinite(res.x))
+        capped = status in ("maximum iterations reached", "run time limit reached")
+        near = capped and max(res.info.prim_res, res.info.dual_res) < self.accept_residual
+        ok = finite and (status in ("solved", "solved inaccurate") or near)
+        if near:
+            status = "solved inaccurate"
         z = res.x if ok else np.full(self.nz, np.nan)
         x = z[:self.iu0].reshape(self.n + 1, NX)
         u = z[self.iu0:self.ieb0].reshape(self.n, NU)

@@ -1,0 +1,38 @@
+"""Tube-error filter of FT-LTVMPC: a filterpy Kalman filter on e with the hysteresis of Eq. 51.
+
+Model (paper Eqs. 49-50): e+ = A_e e + w, y = e + v, with A_e = A + B K at the control period,
+Q_k = diag(kalman_process_var), R_k = diag(kalman_measurement_var), C = I. Hysteresis: component
+i of the output keeps its previous value while the filtered value moves less than epsilon_i.
+"""
+from __future__ import annotations
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+
+
+class FilteredError:
+    """Kalman filter + hysteresis on the 5-element tube error [s, d, e_psi, beta, r]."""
+
+    def __init__(self, process_var, measurement_var, hysteresis):
+        self.kf = KalmanFilter(dim_x=5, dim_z=5)
+        self.kf.H = np.eye(5)
+        self.kf.Q = np.diag(np.asarray(process_var, dtype=float))
+        self.kf.R = np.diag(np.asarray(measurement_var, dtype=float))
+        self.eps = np.asarray(hysteresis, dtype=float)
+        self._p0 = self.kf.R.copy()
+        self.reset()
+
+    def reset(self) -> None:
+        self.kf.x = np.zeros((5, 1))
+        self.kf.P = self._p0.copy()
+        self.output = np.zeros(5)
+
+    def update(self, e: np.ndarray, a_e: np.ndarray) -> np.ndarray:
+        """Filter one error sample e (5,) with transition a_e (5, 5); returns e_hat (5,)."""
+        self.kf.F = a_e
+        self.kf.predict()
+        self.kf.update(np.asarray(e, dtype=float).reshape(5, 1))
+        filtered = self.kf.x.ravel()
+        moved = np.abs(filtered - self.output) >= self.eps
+        self.output = np.where(moved, filtered, self.output)
+        return self.output.copy()

@@ -1,0 +1,137 @@
+"""Tube ingredients: error feedback gain K_e and the box outer approximation of the minimal
+robust positively invariant (mRPI) set of e+ = (A + B K_e) e + w, scheduled by speed.
+
+The tube feedback u = u_bar + K e runs at the control period (50 Hz), so the error dynamics are
+discretised at control_period. The paper's Table 3 gain makes A + B K_e unstable with the sign of
+its Eq. 48 (spectral radius 1.5-2.7 at 50 Hz, 3-18 at T_mpc); with K = -K_e it is Schur (0.93-0.98
+for 1-10 m/s): `feedback_gain='paper'` therefore uses K = -K_e. `'lqr'` solves the DARE instead.
+The s component is a pure integrator that no input affects: it is excluded (re-centred each step).
+RPI box (Rakovic et al. 2005 with boxes): with W = box(w), find s with |A_e^s| w <= alpha w, then
+E = (1 - alpha)^-1 sum_{i<s} |A_e^i| w (elementwise |.|), an outer bound of the mRPI set.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from ..vehicle import VehicleParams
+from .config import MpcConfig
+from .discretization import zoh
+from .prediction_model import FrenetModel
+
+TUBE_TABLE_FILE = Path(__file__).resolve().parent.parent / "data" / "tube_table.json"
+SUB = slice(1, 5)  # (d, e_psi, beta, r): the controllable part of the error
+
+
+def error_model(model: FrenetModel, speed: float, dt: float):
+    """(Ad, Bd) of the straight-driving linearisation at `speed` (m/s) for a step dt (s)."""
+    f0, a, b = model.linearize(np.zeros(5), np.zeros(2), 0.0, speed)
+    ad, bd, _ = zoh(a[0], b[0], np.zeros(5), [dt])
+    return ad[0], bd[0]
+
+
+def spectral_radius(ad, bd, k) -> float:
+    """Spectral radius of (A + B K) on the (d, e_psi, beta, r) subsystem."""
+    return float(np.max(np.abs(np.linalg.eigvals((ad + bd @ k)[SUB, SUB]))))
+
+
+def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.ndarray:
+    """K (2, 5) for u = u_bar + K e_hat (zero s column)."""
+    if cfg.feedback_gain == "paper":
+        return -cfg.k_e_matrix
+    ad, bd = error_model(model, speed, cfg.control_period)
+    q = np.diag(np.maximum(np.asarray(cfg.q_diag)[SUB], 1e-3))
+    r = np.diag(cfg.r_diag)
+    a, b = ad[SUB, SUB], bd[SUB]
+    p = solve_discrete_are(a, b, q, r)
+    k = np.zeros((2, 5))
+    k[:, SUB] = -np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
+    return k
+
+
+def rpi_box(a_e: np.ndarray, w: np.ndarray, alpha: float = 0.05, max_terms: int = 20000) -> np.ndarray:
+    """Half-widths of a box containing the mRPI set of e+ = a_e e + w, |w| <= w elementwise.
+
+    Raises ValueError if a_e is not Schur or w has non-positive entries.
+    """
+    w = np.asarray(w, dtype=float)
+    if np.any(w <= 0):
+        raise ValueError("rpi_box: disturbance half-widths must be positive")
+    if np.max(np.abs(np.linalg.eigvals(a_e))) >= 1.0:
+        raise ValueError("rpi_box: error dynamics are not Schur stable; no bounded tube exists")
+    total = np.zeros_like(w)
+    power = np.eye(a_e.shape[0])
+    for _ in range(max_terms):
+        term = np.abs(power) @ w
+        if np.all(term <= alpha * w):
+            return total / (1.0 - alpha)
+        total += term
+        power = a_e @ power
+    raise ValueError("rpi_box: series did not converge within max_terms")
+
+
+@dataclass(frozen=True)
+class TubeTable:
+    """RPI half-widths h(v) on [s, d, e_psi, beta, r] at a grid of speeds (m/s)."""
+
+    speeds: np.ndarray
+    half_widths: np.ndarray   # (n_speeds, 5)
+    disturbance: np.ndarray   # (5,) per-control-step bound used
+    gain: np.ndarray          # (2, 5)
+
+    def at(self, speed: float) -> np.ndarray:
+        v = abs(float(speed))
+        return np.array([np.interp(v, self.speeds, self.half_widths[:, j]) for j in range(5)])
+
+    def save(self, path: Path = TUBE_TABLE_FILE) -> None:
+        Path(path).write_text(json.dumps({
+            "speeds_mps": self.speeds.tolist(), "half_widths": self.half_widths.tolist(),
+            "disturbance_per_step": self.disturbance.tolist(), "gain": self.gain.tolist()}, indent=1))
+
+    @classmethod
+    def load(cls, path: Path = TUBE_TABLE_FILE) -> "TubeTable":
+        data = json.loads(Path(path).read_text())
+        return cls(np.asarray(data["speeds_mps"]), np.asarray(data["half_widths"]),
+                   np.asarray(data["disturbance_per_step"]), np.asarray(data["gain"]))
+
+
+def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=None) -> TubeTable:
+    """Offline: K (from cfg) and the RPI box at each speed, for a per-step disturbance box on
+    [d, e_psi, beta, r] (units m, rad, rad, rad/s)."""
+    model = FrenetModel(vehicle)
+    speeds = np.asarray(speeds if speeds is not None else [0.5, 1, 2, 3, 4, 5, 6, 8, 10], dtype=float)
+    k = feedback_gain(cfg, model)
+    w = np.asarray(disturbance, dtype=float)
+    if w.shape != (4,):
+        raise ValueError("synthesize: disturbance must have 4 entries (d, e_psi, beta, r)")
+    rows = []
+    for v in speeds:
+        ad, bd = error_model(model, v, cfg.control_period)
+        h = np.zeros(5)
+        h[SUB] = rpi_box((ad + bd @ k)[SUB, SUB], w)
+        rows.append(h)
+    return TubeTable(speeds, np.array(rows), np.concatenate([[0.0], w]), k)
+
+
+def main(argv=None) -> int:
+    """CLI: regenerate awoisv_ros/data/tube_table.json."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--disturbance", type=float, nargs=4, required=True,
+                    metavar=("D", "E_PSI", "BETA", "R"), help="per-control-step bound (m, rad, rad, rad/s)")
+    ap.add_argument("--out", type=Path, default=TUBE_TABLE_FILE)
+    args = ap.parse_args(argv)
+    table = synthesize(VehicleParams.default(), MpcConfig.from_yaml(), args.disturbance)
+    table.save(args.out)
+    for v, h in zip(table.speeds, table.half_widths):
+        print(f"v = {v:4.1f} m/s  E half-widths d {h[1]:.4f} m  e_psi {h[2]:.4f} rad  "
+              f"beta {h[3]:.4f} rad  r {h[4]:.4f} rad/s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,123 @@
+"""T-LTVMPC and FT-LTVMPC (paper Sec. 4.3): nominal LTVMPC plus error feedback u = u_bar + K e_hat.
+
+The nominal state x_bar starts at the measurement and then follows the nominal model with the
+nominal input (control-period ZOH). e = x - x_bar is fed back raw (T-LTVMPC) or through the Kalman
+filter with hysteresis (FT-LTVMPC). The nominal problem's constraints are tightened by the RPI box
+E (beta band, r, input box, LoSM bound). The s component is re-centred every step (no input acts
+on it); the whole nominal state is re-centred on the measurement when some |e_i| exceeds
+`tube_reset_factor` times (tube half-width + measurement noise bound M_e): a large disturbance or
+the start of a run; the filter is reset with it. The model is linearised about the nominal input.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..vehicle import VehicleParams
+from .config import MpcConfig
+from .error_filter import FilteredError
+from .ltvmpc import LtvMpc
+from .prediction_model import FrenetModel
+from .tube import TUBE_TABLE_FILE, TubeTable, feedback_gain, synthesize
+
+DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
+
+
+def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig, model: FrenetModel) -> TubeTable:
+    """The stored table when it matches the configured gain, else synthesised now."""
+    gain = feedback_gain(cfg, model)
+    if TUBE_TABLE_FILE.exists():
+        table = TubeTable.load(TUBE_TABLE_FILE)
+        if table.gain.shape == gain.shape and np.allclose(table.gain, gain, atol=1e-9):
+            return table
+    return synthesize(vehicle, cfg, DEFAULT_DISTURBANCE)
+
+
+class TubeLtvMpc(LtvMpc):
+    """T-LTVMPC: raw error feedback."""
+
+    name = "t-ltvmpc"
+
+    def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
+                 model: FrenetModel | None = None, tube: TubeTable | None = None):
+        super().__init__(vehicle, config, model)
+        self.tube = tube or load_tube_table(vehicle, self.cfg, self.model)
+        self.gain = self.tube.gain
+        self.resets = 0
+
+    def reset(self) -> None:
+        super().reset()
+        self.x_bar: np.ndarray | None = None
+        self.u_bar = np.zeros(2)
+        self._e = np.zeros(5)
+        self._e_fb = np.zeros(5)
+        self._half_widths = np.zeros(5)
+        self._a_e = np.eye(5)
+
+    def _filter(self, e: np.ndarray) -> np.ndarray:
+        return e
+
+    def _reset_filter(self) -> None:
+        """Hook of the filtered variant."""
+
+    def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
+        self._half_widths = h = self.tube.at(self._speed)
+        if self.x_bar is not None:
+            self.x_bar[0] = x_meas[0]
+            e = x_meas - self.x_bar
+            allowed = self.cfg.tube_reset_factor * (h[1:] + np.asarray(self.cfg.noise_bound)[1:])
+            if np.any(np.abs(e[1:]) > allowed):
+                self.x_bar = None
+        if self.x_bar is None:
+            self.x_bar = x_meas.copy()
+            self.resets += 1
+            self._reset_filter()
+        self._e = x_meas - self.x_bar
+        return self.x_bar.copy()
+
+    def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
+        self._e_fb = self._filter(self._e)
+        return self.gain @ self._e_fb
+
+    def _tightening(self, losm_b: float) -> dict:
+        """Pontryagin difference with the box E (and K E for inputs), each margin capped at
+        `max_tightening` of its bound so the nominal problem keeps room (the soft constraints and
+        the tube re-centring cover the rest)."""
+        h, k, cfg = self._half_widths, self.gain, self.cfg
+        cap = cfg.max_tightening
+        beta_row = np.abs(np.array([0, 0, 0, 1.0, 0]) - k[1]) @ h
+        u_margin = np.minimum(np.abs(k) @ h, cap * cfg.input_limit)
+        theta = np.abs(k[0]) @ h + abs(losm_b) * (np.abs(k[1]) @ h)
+        return dict(beta=float(min(beta_row, cap * cfg.beta_band)), r=float(min(h[4], cap * cfg.r_max)),
+                    u=u_margin, theta=float(min(theta, cap * np.arctan(1.0 / self._losm_h))))
+
+    def _previous_input(self) -> np.ndarray:
+        """The nominal input: linearising about the applied one would feed the error noise into
+        the model and the steering-rate rows."""
+        return self.u_bar
+
+    def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
+        self.u_bar = np.asarray(u_nominal, dtype=float).copy()
+        self._a_e = ad_c + bd_c @ self.gain
+        self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
+
+    def _tube_info(self):
+        return self._e.copy(), self._e_fb.copy()
+
+
+class FilteredTubeLtvMpc(TubeLtvMpc):
+    """FT-LTVMPC: the error goes through FilteredError before the feedback."""
+
+    name = "ft-ltvmpc"
+
+    def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
+                 model: FrenetModel | None = None, tube: TubeTable | None = None):
+        cfg = config or MpcConfig()
+        self.error_filter = FilteredError(cfg.kalman_process_var, cfg.kalman_measurement_var,
+                                          cfg.hysteresis)
+        super().__init__(vehicle, cfg, model, tube)
+
+    def _reset_filter(self) -> None:
+        self.error_filter.reset()
+
+    def _filter(self, e: np.ndarray) -> np.ndarray:
+        return self.error_filter.update(e, self._a_e)
