@@ -1,0 +1,16 @@
+"""Angle wrapping to the principal interval (-pi, pi]."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(angle):
+    """Wrap angle(s) in rad to (-pi, pi]; scalars give a float, arrays an array."""
+    a = np.asarray(angle, dtype=float)
+    wrapped = math.pi - np.mod(math.pi - a, TWO_PI)
+    wrapped = np.where(wrapped <= -math.pi, wrapped + TWO_PI, wrapped)
+    return float(wrapped) if wrapped.ndim == 0 else wrapped
