@@ -17,15 +17,16 @@ mpc_solver:
     losm_margin: 0.3               # m, ICR kept at |C0| >= M/2 + margin (LoSM)
     terminal_d: 1.0                # m, terminal set half-width on d (soft)
     terminal_e_psi: 0.35           # rad, terminal set half-width on e_psi - e_psi_ref (soft)
-    slack_quadratic: 1000.0        # weight on squared soft-constraint violation
-    slack_linear: 100.0            # weight on soft-constraint violation (exact penalty)
-    osqp_eps_abs: 0.0001           # OSQP absolute tolerance
-    osqp_eps_rel: 0.0001           # OSQP relative tolerance
+    slack_quadratic: 100.0         # weight on squared soft-constraint violation
+    slack_linear: 10.0             # weight on soft-constraint violation (exact penalty)
+    osqp_eps_abs: 0.001            # OSQP absolute tolerance
+    osqp_eps_rel: 0.001            # OSQP relative tolerance
     osqp_max_iter: 400             # OSQP iteration cap
     accept_residual: 0.01          # accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this
-    osqp_time_limit: 0.015         # s, OSQP wall-time cap per solve (0 = none)
+    osqp_time_limit: 0.0           # s, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap bounds the time)
     # tube (T-LTVMPC, FT-LTVMPC)
-    feedback_gain: paper           # paper: K_e of Table 3 (sign per docs/control.md) | lqr: DARE gain
+    feedback_gain: lqr             # lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3
+    feedback_input_weight: 300.0   # -, LQR input weight = r_diag x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)
     k_e: [0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02]  # 2x5 row-major, Table 3
     noise_bound: [0.0, 0.075, 0.022, 0.022, 0.009]   # M_e: disturbance box on [s, d, e_psi, beta, r]
     tube_reset_factor: 3.0         # re-centre the nominal state when |e_i| > factor * tube half-width

@@ -79,6 +79,10 @@ class LtvMpc:
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
         return np.zeros(2)
 
+    def _input_box(self, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) input bounds of the QP for the symmetric limits `limit` (rad)."""
+        return -limit, limit
+
     def _previous_input(self) -> np.ndarray:
         """Input the model is linearised about and the steering-rate rows start from."""
         return self.u_applied
@@ -105,6 +109,9 @@ class LtvMpc:
         x_meas = meas.as_array()
         v = self._speed = float(meas.v)
         x_init = self._initial_state(x_meas)
+        s0 = x_init[S]
+        x_init = x_init.copy()
+        x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
         u_lin = self._project(self._previous_input())
         kappa = np.asarray(ref.kappa, dtype=float)[:n + 1]
         e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
@@ -126,10 +133,10 @@ class LtvMpc:
             u_ref[:, 1] = -e_ref[:n]
         losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
         tight = self._tightening(losm_b)
-        limit = cfg.input_limit - tight["u"]
+        u_lo, u_hi = self._input_box(cfg.input_limit - tight["u"])
         c_delta = kinematics.wheel_angle_jacobian(u_lin[0], u_lin[1], self.vehicle.wheel_positions)
         self.qp.update(x_init=x_init, ad=ad[0], bd=bd[0], c=c_stages, x_ref=x_ref, u_ref=u_ref,
-                       u_lo=-limit, u_hi=limit, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
+                       u_lo=u_lo, u_hi=u_hi, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
                        r_max=max(cfg.r_max - tight["r"], 0.0),
                        terminal_halfwidth=(cfg.terminal_d, cfg.terminal_e_psi),
                        losm_a=losm_a - tight["theta"], losm_b=losm_b, c_delta=c_delta,
@@ -139,7 +146,7 @@ class LtvMpc:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
             self._plan_u, self._plan_x = sol.u.copy(), sol.x.copy()
             self._fallback_steps = 0
-            u_nominal, reason, predicted = sol.u[0], "", sol.x
+            u_nominal, reason, predicted = sol.u[0], "", sol.x + np.eye(NX)[S] * s0
         else:
             plan = self._shifted_plan()
             if plan is None:
@@ -147,7 +154,8 @@ class LtvMpc:
                                           SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, predicted = plan
             status, reason = SolveStatus.SHIFTED_PREVIOUS, f"solver: {sol.status}"
-        self._after_solve(x_init, u_nominal, ad[1], bd[1], cd[1])
+        x_first = (sol.x[0] if sol.ok else x_init) + np.eye(NX)[S] * s0
+        self._after_solve(x_first, u_nominal, ad[1], bd[1], cd[1])
         u = self._project(u_nominal + self._feedback(x_meas))
         return self._emit(u, status, sol, t0, reason, predicted)
 

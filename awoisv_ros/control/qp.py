@@ -213,7 +213,7 @@ class MpcQp:
     # ---- per-step update -----------------------------------------------------------------------
     def update(self, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_band, r_max,
                terminal_halfwidth, losm_a, losm_b, c_delta, u_prev, rate_bound) -> None:
-        """Write this step's numbers. ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
+        """Write this step's numbers. x_init (NX,); ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
         x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,); beta_band, r_max scalars (tightened);
         terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a + losm_b beta (beta rows sign-mirrored);
         c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| per stage (rad)."""

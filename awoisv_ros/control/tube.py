@@ -2,7 +2,7 @@
 robust positively invariant (mRPI) set of e+ = (A + B K_e) e + w, scheduled by speed.
 
 The tube feedback u = u_bar + K e runs at the control period (50 Hz), so the error dynamics are
-discretised at control_period. The paper's Table 3 gain makes A + B K_e unstable with the sign of
+discretised at control_period, and K and E are scheduled by the signed speed. The paper's Table 3 gain makes A + B K_e unstable with the sign of
 its Eq. 48 (spectral radius 1.5-2.7 at 50 Hz, 3-18 at T_mpc); with K = -K_e it is Schur (0.93-0.98
 for 1-10 m/s): `feedback_gain='paper'` therefore uses K = -K_e. `'lqr'` solves the DARE instead.
 The s component is a pure integrator that no input affects: it is excluded (re-centred each step).
@@ -41,17 +41,30 @@ def spectral_radius(ad, bd, k) -> float:
 
 
 def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.ndarray:
-    """K (2, 5) for u = u_bar + K e_hat (zero s column)."""
-    if cfg.feedback_gain == "paper":
+    """K (2, 5) for u = u_bar + K e_hat at `speed` (m/s, < 0 reversing); zero s column.
+
+    'lqr': DARE on the (d, e_psi, beta, r) error model at the control period, state weight
+    q_diag (floored at 1e-3), input weight r_diag x feedback_input_weight. 'paper': -K_e of
+    Table 3, which is a forward-driving gain: in reverse (where dd/dt changes sign) the DARE gain
+    is used instead.
+    """
+    if cfg.feedback_gain == "paper" and speed > 0:
         return -cfg.k_e_matrix
     ad, bd = error_model(model, speed, cfg.control_period)
     q = np.diag(np.maximum(np.asarray(cfg.q_diag)[SUB], 1e-3))
-    r = np.diag(cfg.r_diag)
+    r = np.diag(cfg.r_diag) * cfg.feedback_input_weight
     a, b = ad[SUB, SUB], bd[SUB]
     p = solve_discrete_are(a, b, q, r)
     k = np.zeros((2, 5))
     k[:, SUB] = -np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
     return k
+
+
+def gain_fingerprint(cfg: MpcConfig) -> dict:
+    """The configuration the gains and tube depend on (to tell whether a stored table is current)."""
+    return {"feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
+            "q_diag": list(cfg.q_diag), "r_diag": list(cfg.r_diag), "k_e": list(cfg.k_e),
+            "control_period": cfg.control_period}
 
 
 def rpi_box(a_e: np.ndarray, w: np.ndarray, alpha: float = 0.05, max_terms: int = 20000) -> np.ndarray:
@@ -77,45 +90,57 @@ def rpi_box(a_e: np.ndarray, w: np.ndarray, alpha: float = 0.05, max_terms: int 
 
 @dataclass(frozen=True)
 class TubeTable:
-    """RPI half-widths h(v) on [s, d, e_psi, beta, r] at a grid of speeds (m/s)."""
+    """Gain K(v) and RPI half-widths h(v) on [s, d, e_psi, beta, r] at a grid of signed speeds
+    (m/s), linearly interpolated in v (so the lateral gains pass through ~0 at standstill)."""
 
-    speeds: np.ndarray
-    half_widths: np.ndarray   # (n_speeds, 5)
+    speeds: np.ndarray        # (m,) ascending
+    half_widths: np.ndarray   # (m, 5)
+    gains: np.ndarray         # (m, 2, 5)
     disturbance: np.ndarray   # (5,) per-control-step bound used
-    gain: np.ndarray          # (2, 5)
+    fingerprint: dict
 
-    def at(self, speed: float) -> np.ndarray:
-        v = abs(float(speed))
-        return np.array([np.interp(v, self.speeds, self.half_widths[:, j]) for j in range(5)])
+    def at(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
+        """(h (5,), K (2, 5)) at `speed`."""
+        v = float(np.clip(speed, self.speeds[0], self.speeds[-1]))
+        j = int(np.clip(np.searchsorted(self.speeds, v) - 1, 0, self.speeds.size - 2))
+        t = (v - self.speeds[j]) / (self.speeds[j + 1] - self.speeds[j])
+        h = (1 - t) * self.half_widths[j] + t * self.half_widths[j + 1]
+        return h, (1 - t) * self.gains[j] + t * self.gains[j + 1]
 
     def save(self, path: Path = TUBE_TABLE_FILE) -> None:
         Path(path).write_text(json.dumps({
             "speeds_mps": self.speeds.tolist(), "half_widths": self.half_widths.tolist(),
-            "disturbance_per_step": self.disturbance.tolist(), "gain": self.gain.tolist()}, indent=1))
+            "gains": self.gains.tolist(), "disturbance_per_step": self.disturbance.tolist(),
+            "config": self.fingerprint}, indent=1))
 
     @classmethod
     def load(cls, path: Path = TUBE_TABLE_FILE) -> "TubeTable":
         data = json.loads(Path(path).read_text())
         return cls(np.asarray(data["speeds_mps"]), np.asarray(data["half_widths"]),
-                   np.asarray(data["disturbance_per_step"]), np.asarray(data["gain"]))
+                   np.asarray(data["gains"]), np.asarray(data["disturbance_per_step"]), data["config"])
 
 
-def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=None) -> TubeTable:
-    """Offline: K (from cfg) and the RPI box at each speed, for a per-step disturbance box on
+DEFAULT_SPEEDS = (-5.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
+
+
+def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=DEFAULT_SPEEDS) -> TubeTable:
+    """Offline: K(v) and the RPI box at each speed for a per-step disturbance box on
     [d, e_psi, beta, r] (units m, rad, rad, rad/s)."""
     model = FrenetModel(vehicle)
-    speeds = np.asarray(speeds if speeds is not None else [0.5, 1, 2, 3, 4, 5, 6, 8, 10], dtype=float)
-    k = feedback_gain(cfg, model)
+    speeds = np.sort(np.asarray(speeds, dtype=float))
     w = np.asarray(disturbance, dtype=float)
     if w.shape != (4,):
         raise ValueError("synthesize: disturbance must have 4 entries (d, e_psi, beta, r)")
-    rows = []
+    rows, gains = [], []
     for v in speeds:
+        k = feedback_gain(cfg, model, v)
         ad, bd = error_model(model, v, cfg.control_period)
         h = np.zeros(5)
         h[SUB] = rpi_box((ad + bd @ k)[SUB, SUB], w)
         rows.append(h)
-    return TubeTable(speeds, np.array(rows), np.concatenate([[0.0], w]), k)
+        gains.append(k)
+    return TubeTable(speeds, np.array(rows), np.array(gains), np.concatenate([[0.0], w]),
+                     gain_fingerprint(cfg))
 
 
 def main(argv=None) -> int:
@@ -128,7 +153,7 @@ def main(argv=None) -> int:
     table = synthesize(VehicleParams.default(), MpcConfig.from_yaml(), args.disturbance)
     table.save(args.out)
     for v, h in zip(table.speeds, table.half_widths):
-        print(f"v = {v:4.1f} m/s  E half-widths d {h[1]:.4f} m  e_psi {h[2]:.4f} rad  "
+        print(f"v = {v:5.1f} m/s  E half-widths d {h[1]:.4f} m  e_psi {h[2]:.4f} rad  "
               f"beta {h[3]:.4f} rad  r {h[4]:.4f} rad/s")
     return 0
 

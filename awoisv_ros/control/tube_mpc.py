@@ -17,19 +17,21 @@ from .config import MpcConfig
 from .error_filter import FilteredError
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
-from .tube import TUBE_TABLE_FILE, TubeTable, feedback_gain, synthesize
+from .tube import TUBE_TABLE_FILE, TubeTable, gain_fingerprint, synthesize
 
 DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
 
 
-def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig, model: FrenetModel) -> TubeTable:
-    """The stored table when it matches the configured gain, else synthesised now."""
-    gain = feedback_gain(cfg, model)
+def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
+    """The stored table (awoisv_ros/data/tube_table.json) when it was made for this gain
+    configuration; otherwise one synthesised now for the stored (or default) disturbance."""
+    disturbance = DEFAULT_DISTURBANCE
     if TUBE_TABLE_FILE.exists():
         table = TubeTable.load(TUBE_TABLE_FILE)
-        if table.gain.shape == gain.shape and np.allclose(table.gain, gain, atol=1e-9):
+        if table.fingerprint == gain_fingerprint(cfg):
             return table
-    return synthesize(vehicle, cfg, DEFAULT_DISTURBANCE)
+        disturbance = table.disturbance[1:]
+    return synthesize(vehicle, cfg, disturbance)
 
 
 class TubeLtvMpc(LtvMpc):
@@ -40,8 +42,7 @@ class TubeLtvMpc(LtvMpc):
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
                  model: FrenetModel | None = None, tube: TubeTable | None = None):
         super().__init__(vehicle, config, model)
-        self.tube = tube or load_tube_table(vehicle, self.cfg, self.model)
-        self.gain = self.tube.gain
+        self.tube = tube or load_tube_table(vehicle, self.cfg)
         self.resets = 0
 
     def reset(self) -> None:
@@ -52,6 +53,7 @@ class TubeLtvMpc(LtvMpc):
         self._e_fb = np.zeros(5)
         self._half_widths = np.zeros(5)
         self._a_e = np.eye(5)
+        self.gain = np.zeros((2, 5))
 
     def _filter(self, e: np.ndarray) -> np.ndarray:
         return e
@@ -60,7 +62,8 @@ class TubeLtvMpc(LtvMpc):
         """Hook of the filtered variant."""
 
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
-        self._half_widths = h = self.tube.at(self._speed)
+        h, self.gain = self.tube.at(self._speed)
+        self._half_widths = h
         if self.x_bar is not None:
             self.x_bar[0] = x_meas[0]
             e = x_meas - self.x_bar

@@ -1,0 +1,116 @@
+"""Offline closed loop: controller at the control period against the truth plant.
+
+Per control step (50 Hz): noisy plant measurement -> Frenet state (projection with the previous
+s as hint) -> reference over the horizon -> controller.step -> wheel-angle commands to the plant's
+steering actuators; the speed loop follows the scenario's speed profile (or brakes to standstill
+on a safe-stop command). Errors are recorded from the true state.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from ..control import MeasuredState, MpcConfig, make_controller
+from ..frenet import Scenario
+from ..metrics import compute_metrics
+from ..sim import PlantConfig, SpeedController, TruthPlant
+from ..vehicle import VehicleParams
+
+SERIES = ("t", "x", "y", "psi", "s", "d", "e_psi", "e_psi_ref", "heading_error", "beta", "r", "v",
+          "v_ref", "theta_R", "beta_R", "iterations", "solve_time_s", "step_time_s")
+
+
+@dataclass
+class ClosedLoopResult:
+    """Time series (one row per control step) and the metrics of one run."""
+
+    controller: str
+    scenario: str
+    series: dict            # name -> (n,) array; wheel_cmd, wheel_actual -> (n, 2N)
+    statuses: list
+    metrics: dict
+
+    def to_csv(self, path) -> None:
+        n_w = self.series["wheel_cmd"].shape[1]
+        cols = [self.series[k] for k in SERIES]
+        cols += [self.series["wheel_cmd"][:, j] for j in range(n_w)]
+        cols += [self.series["wheel_actual"][:, j] for j in range(n_w)]
+        header = list(SERIES) + [f"delta_cmd_{j}" for j in range(n_w)] + \
+            [f"delta_act_{j}" for j in range(n_w)] + ["status"]
+        with open(path, "w") as fh:
+            fh.write(",".join(header) + "\n")
+            for i in range(len(self.statuses)):
+                fh.write(",".join(f"{c[i]:.6g}" for c in cols) + f",{self.statuses[i]}\n")
+
+
+def _measured_frenet(path, state, s_hint):
+    s, d, e_psi = path.frenet_state(state.x, state.y, state.psi, s_hint)
+    return s, d, e_psi
+
+
+def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
+             mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
+             duration: float | None = None, progress: bool = True) -> ClosedLoopResult:
+    """Run `controller` on `scenario` against the truth plant until the scenario ends (or
+    `duration` s). Deterministic for a given plant seed."""
+    vehicle = vehicle or VehicleParams.default()
+    cfg = mpc_config or MpcConfig.from_yaml()
+    ctrl = make_controller(controller, vehicle, cfg)
+    plant = TruthPlant(vehicle, plant_config or PlantConfig.from_yaml())
+    speed_loop = SpeedController(vehicle)
+    path, profile = scenario.path, scenario.speed_profile
+    x0, y0, psi0 = scenario.initial_pose()
+    v0 = scenario.initial.v
+    beta0 = 0.0
+    plant.reset(x=x0, y=y0, psi=psi0, vx=v0 * math.cos(beta0), vy=v0 * math.sin(beta0))
+    dt, t_mpc, n = cfg.control_period, cfg.mpc_period, cfg.horizon
+    t_end = scenario.max_time if duration is None else min(duration, scenario.max_time)
+    steps = int(math.ceil(t_end / dt))
+    rows = {k: [] for k in SERIES}
+    wheel_cmd, wheel_act, statuses = [], [], []
+    s_meas = s_true = scenario.initial.s
+    bar = tqdm(total=steps, desc=f"{scenario.name}/{controller}", disable=not progress, leave=False)
+    for _ in range(steps):
+        true = plant.state
+        s_true, d_true, e_true = path.frenet_state(true.x, true.y, true.psi, s_true)
+        if scenario.finished(s_true, true.t):
+            break
+        meas = plant.measure()
+        s_meas, d_meas, e_meas = _measured_frenet(path, meas, s_meas)
+        v_meas = meas.v
+        ref = path.horizon(s_meas, abs(v_meas), t_mpc, n)
+        cmd = ctrl.step(MeasuredState(s_meas, d_meas, e_meas, meas.beta, meas.r, v_meas), ref)
+        if cmd.safe_stop:
+            v_ref, a_ref = 0.0, 0.0
+        else:
+            v_ref, a_ref = float(profile.command(s_meas)), float(profile.acceleration(s_meas))
+        torque = speed_loop.torques(v_ref, a_ref, meas, dt, beta_ref=cmd.beta_R)
+        e_ref_true = float(path.e_psi_ref_at(s_true))
+        for key, value in (("t", true.t), ("x", true.x), ("y", true.y), ("psi", true.psi),
+                           ("s", s_true), ("d", d_true), ("e_psi", e_true), ("e_psi_ref", e_ref_true),
+                           ("heading_error", math.remainder(e_true - e_ref_true, 2 * math.pi)),
+                           ("beta", true.beta), ("r", true.r), ("v", true.v), ("v_ref", v_ref),
+                           ("theta_R", cmd.theta_R), ("beta_R", cmd.beta_R),
+                           ("iterations", cmd.iterations), ("solve_time_s", cmd.solve_time_s),
+                           ("step_time_s", cmd.step_time_s)):
+            rows[key].append(value)
+        wheel_cmd.append(cmd.wheel_angles)
+        wheel_act.append(np.asarray(true.delta))
+        statuses.append(cmd.status.value)
+        plant.step(cmd.wheel_angles, torque, dt)
+        bar.update(1)
+    bar.close()
+    series = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    series["wheel_cmd"] = np.asarray(wheel_cmd)
+    series["wheel_actual"] = np.asarray(wheel_act)
+    metrics = compute_metrics(series["d"], series["heading_error"], series["wheel_cmd"],
+                              series["solve_time_s"], series["iterations"], statuses)
+    metrics.update(controller=controller, scenario=scenario.name, speed_mps=scenario.speed,
+                   duration_s=float(series["t"][-1]) if series["t"].size else 0.0,
+                   step_time_median_ms=float(np.median(series["step_time_s"]) * 1e3),
+                   step_time_p99_ms=float(np.percentile(series["step_time_s"], 99) * 1e3),
+                   completed=bool(scenario.finished(s_true, plant.state.t) or duration is not None))
+    return ClosedLoopResult(controller, scenario.name, series, statuses, metrics)

@@ -1,0 +1,62 @@
+"""Tracking metrics shared by the offline closed loop and the bag report (metrics.json keys).
+
+Errors are taken from the true plant state (not the noisy measurement). Input smoothness is the
+paper's Eqs. 57-58: the sliding standard deviation of each wheel-angle command over windows of
+SMOOTHNESS_WINDOW samples (0.5 s at 50 Hz; the paper does not give W), averaged over all wheels.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+SMOOTHNESS_WINDOW = 25  # samples
+SOLVED_STATUSES = ("solved", "solved_inaccurate")
+
+
+def sliding_std(signal, window: int = SMOOTHNESS_WINDOW) -> float:
+    """sigma_mov of Eq. 57: sqrt(mean over windows of the within-window variance)."""
+    signal = np.asarray(signal, dtype=float)
+    if signal.size < window:
+        raise ValueError(f"sliding_std: need at least {window} samples, got {signal.size}")
+    return float(np.sqrt(np.mean(np.var(sliding_window_view(signal, window), axis=-1))))
+
+
+def input_smoothness(wheel_angles, window: int = SMOOTHNESS_WINDOW) -> float:
+    """sigma_avg of Eq. 58 for wheel angles (n_samples, n_wheels) in rad."""
+    angles = np.asarray(wheel_angles, dtype=float)
+    return float(np.mean([sliding_std(angles[:, j], window) for j in range(angles.shape[1])]))
+
+
+def _stats(values, scale=1.0, prefix=""):
+    a = np.abs(np.asarray(values, dtype=float)) * scale
+    return {f"{prefix}max": float(a.max()), f"{prefix}median": float(np.median(a)),
+            f"{prefix}rms": float(math.sqrt(np.mean(a * a)))}
+
+
+def compute_metrics(lateral_error_m, heading_error_rad, wheel_angles_rad, solve_time_s,
+                    iterations, statuses) -> dict:
+    """metrics.json dictionary from per-step arrays (equal length, one entry per control step)."""
+    lateral = np.asarray(lateral_error_m, dtype=float)
+    heading = np.asarray(heading_error_rad, dtype=float)
+    if lateral.size == 0 or lateral.size != heading.size:
+        raise ValueError("compute_metrics: lateral and heading errors must be non-empty, equal length")
+    if not (np.all(np.isfinite(lateral)) and np.all(np.isfinite(heading))):
+        raise ValueError("compute_metrics: errors contain NaN/Inf")
+    times_ms = np.asarray(solve_time_s, dtype=float) * 1e3
+    iters = np.asarray(iterations, dtype=float)
+    statuses = [str(s) for s in statuses]
+    out = {}
+    out.update({f"lateral_error_{k}_m": v for k, v in _stats(lateral).items()})
+    out.update({f"heading_error_{k}_deg": v for k, v in _stats(heading, 180.0 / math.pi).items()})
+    out["input_smoothness_sigma_avg"] = input_smoothness(wheel_angles_rad)
+    out["input_smoothness_window_samples"] = SMOOTHNESS_WINDOW
+    out["solve_time_median_ms"] = float(np.median(times_ms))
+    out["solve_time_p99_ms"] = float(np.percentile(times_ms, 99))
+    out["solve_time_max_ms"] = float(times_ms.max())
+    out["iterations_median"] = float(np.median(iters))
+    out["iterations_max"] = int(iters.max())
+    out["solver_failures"] = int(sum(s not in SOLVED_STATUSES for s in statuses))
+    out["samples"] = int(lateral.size)
+    return out

@@ -1,0 +1,34 @@
+"""FT-LTVMPC error filter: Kalman smoothing and the hysteresis of Eq. 51."""
+import numpy as np
+
+from awoisv_ros.control.error_filter import FilteredError
+
+
+def test_kalman_filter_reduces_noise_on_a_constant_error():
+    rng = np.random.default_rng(3)
+    sigma = np.array([0.0, 0.075, 0.022, 0.022, 0.009])
+    f = FilteredError(np.full(5, 1e-5), np.maximum(sigma, 1e-6) ** 2, np.zeros(5))
+    true = np.array([0.0, 0.1, -0.03, 0.02, 0.0])
+    out = np.array([f.update(true + sigma * rng.standard_normal(5), np.eye(5)) for _ in range(400)])
+    late = out[200:]
+    assert np.all(np.abs(late.mean(axis=0) - true) < 0.3 * np.maximum(sigma, 1e-3))
+    # Q/R gives steady Kalman gains 0.04-0.3, so the filtered noise is at most half the raw noise
+    assert np.all(late[:, 1:].std(axis=0) < 0.5 * sigma[1:])
+
+
+def test_hysteresis_holds_small_changes_and_follows_large_ones():
+    eps = np.array([0.0, 0.05, 0.05, 0.05, 0.05])
+    f = FilteredError(np.full(5, 1.0), np.full(5, 1e-6), eps)  # almost no filtering
+    first = f.update(np.array([0, 0.2, 0.2, 0.2, 0.2]), np.eye(5))
+    held = f.update(first + np.array([0, 0.02, -0.03, 0.01, 0.0]), np.eye(5))
+    np.testing.assert_allclose(held[1:], first[1:])
+    moved = f.update(first + np.array([0, 0.2, 0.0, 0.0, 0.0]), np.eye(5))
+    assert abs(moved[1] - first[1] - 0.2) < 1e-3 and moved[2] == first[2]
+
+
+def test_reset_clears_state():
+    f = FilteredError(np.full(5, 1e-3), np.full(5, 1e-3), np.zeros(5))
+    f.update(np.ones(5), np.eye(5))
+    f.reset()
+    np.testing.assert_array_equal(f.output, np.zeros(5))
+    np.testing.assert_array_equal(f.kf.x.ravel(), np.zeros(5))

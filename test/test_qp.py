@@ -1,0 +1,74 @@
+"""The OSQP problem: fixed sparsity, in-place updates, one setup, constraints honoured."""
+import numpy as np
+import pytest
+
+from awoisv_ros.control import MeasuredState, MpcConfig, Reference
+from awoisv_ros.control.ltvmpc import LtvMpc
+from awoisv_ros.control.qp import MpcQp
+
+from conftest import run_ideal_loop
+
+
+def _reference(n, kappa=1 / 40, e_ref=0.2):
+    return Reference(np.full(n + 1, kappa), np.full(n + 1, e_ref))
+
+
+def test_pattern_is_fixed_and_setup_runs_once(vehicle, monkeypatch):
+    calls = {"setup": 0}
+    original = MpcQp.__init__
+
+    def counting_init(self, *a, **k):
+        calls["setup"] += 1
+        original(self, *a, **k)
+
+    monkeypatch.setattr(MpcQp, "__init__", counting_init)
+    ctrl = LtvMpc(vehicle)
+    indptr, indices = ctrl.qp.a_mat.indptr.copy(), ctrl.qp.a_mat.indices.copy()
+    nnz = ctrl.qp.a_mat.nnz
+    for k in range(15):
+        ctrl.step(MeasuredState(k * 0.1, 0.3 - 0.02 * k, 0.05, 0.1, 0.02, 5.0), _reference(ctrl.n))
+    assert calls["setup"] == 1
+    assert ctrl.qp.a_mat.nnz == nnz
+    np.testing.assert_array_equal(ctrl.qp.a_mat.indptr, indptr)
+    np.testing.assert_array_equal(ctrl.qp.a_mat.indices, indices)
+
+
+def test_solution_respects_hard_constraints_and_dynamics(vehicle, frenet_model):
+    cfg = MpcConfig()
+    ctrl = LtvMpc(vehicle, cfg)
+    states, cmds = run_ideal_loop(ctrl, frenet_model, 40, 6.0, lambda s: np.full_like(s, 1 / 40),
+                                  lambda s: np.full_like(s, 0.4), [0.0, 0.5, 0.0, 0.0, 0.0])
+    assert all(c.solved for c in cmds)
+    meas = MeasuredState(*states[-2], 6.0)
+    cmd = cmds[-1]
+    x, u = cmd.predicted_states, ctrl._plan_u
+    assert np.all(np.abs(u) <= cfg.input_limit + 1e-3)
+    # LoSM: |C0| = |cot(theta) cos(beta)| >= M/2 (+ margin, up to the tangent linearisation error)
+    c0 = np.abs(np.cos(u[:, 1]) / np.tan(np.where(u[:, 0] == 0, 1e-9, u[:, 0])))
+    assert np.all(c0 >= vehicle.half_track)
+    # steering-rate rows: linearised wheel-angle change per stage within omega_max T_mpc (+ tol)
+    jac = np.asarray(ctrl.qp._values[ctrl.qp._rate_now_idx[:vehicle.n_wheels * 2]]).reshape(-1, 2)
+    rate = np.abs(np.diff(u, axis=0) @ jac.T)
+    assert np.all(rate <= cfg.steer_rate_max * cfg.mpc_period + 2e-3)
+    # the plan starts at the measured state (s is relative inside the QP)
+    np.testing.assert_allclose(x[0], meas.as_array(), atol=2e-3)
+
+
+def test_infeasible_reference_gives_bounded_commands_and_reports_the_violation(vehicle):
+    """Curvature 1/12 1/m at 8 m/s needs r = 0.67 rad/s > r_max = 0.3: soft constraints keep the
+    problem solvable; every output is bounded and says what happened."""
+    ctrl = LtvMpc(vehicle)
+    ref = Reference(np.full(ctrl.n + 1, 1 / 12.0), np.zeros(ctrl.n + 1))
+    cmds = [ctrl.step(MeasuredState(0.0, 0.0, 0.0, 0.0, 0.3, 8.0), ref) for _ in range(6)]
+    assert all(np.all(np.isfinite(c.wheel_angles)) and np.all(np.abs(c.wheel_angles) <= np.pi / 2)
+               for c in cmds)
+    assert all(c.reason for c in cmds if not c.solved)
+    solved = [c for c in cmds if c.solved]
+    assert solved and max(c.slack_max for c in solved) > 0.1  # rad/s above r_max, reported
+
+
+@pytest.mark.parametrize("speed", [0.0, 0.3, 2.0])
+def test_low_speed_and_standstill_solve(vehicle, speed):
+    ctrl = LtvMpc(vehicle)
+    cmd = ctrl.step(MeasuredState(0.0, 0.1, 0.05, 0.0, 0.0, speed), _reference(ctrl.n))
+    assert cmd.solved and np.all(np.isfinite(cmd.wheel_angles))
