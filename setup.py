@@ -44,6 +44,5 @@ setup(
     maintainer_email="maintainers@awoisv-ros.org",
     description="FT-LTVMPC path tracking for all-wheel omni-directional independent steering vehicles",
     license="Apache-2.0",
-    tests_require=["pytest"],
     entry_points={"console_scripts": [f"{name} = {target}" for name, target in CONSOLE_SCRIPTS]},
 )
