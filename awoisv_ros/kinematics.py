@@ -83,8 +83,12 @@ def wheel_angles(theta_R, beta_R, wheel_positions, previous=None) -> np.ndarray:
     theta_R, beta_R may be scalars or equal-shape arrays (vectorised over leading axes).
     """
     theta, beta = _check_inputs(theta_R, beta_R, "wheel_angles")
-    theta, beta = np.broadcast_arrays(theta, beta)
-    pos = _check_positions(wheel_positions)
+    return wheel_angles_unchecked(theta, beta, _check_positions(wheel_positions), previous)
+
+
+def wheel_angles_unchecked(theta, beta, pos, previous=None) -> np.ndarray:
+    """`wheel_angles` without input validation, for hot loops that already validated."""
+    theta, beta = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(beta, dtype=float))
     num, den = _angle_terms(theta, beta, pos)
     on_line = np.abs(den) < _SINGULAR_EPS
     safe_den = np.where(on_line, 1.0, den)
@@ -105,8 +109,12 @@ def wheel_angle_jacobian(theta_R, beta_R, wheel_positions) -> np.ndarray:
     Where the ICR coincides with a wheel pivot (n = d = 0) the row is set to zero.
     """
     theta, beta = _check_inputs(theta_R, beta_R, "wheel_angle_jacobian")
-    theta, beta = np.broadcast_arrays(theta, beta)
-    pos = _check_positions(wheel_positions)
+    return wheel_angle_jacobian_unchecked(theta, beta, _check_positions(wheel_positions))
+
+
+def wheel_angle_jacobian_unchecked(theta, beta, pos) -> np.ndarray:
+    """`wheel_angle_jacobian` without input validation, for hot loops that already validated."""
+    theta, beta = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(beta, dtype=float))
     num, den = _angle_terms(theta, beta, pos)
     norm2 = num * num + den * den
     singular = norm2 < _SINGULAR_EPS**2

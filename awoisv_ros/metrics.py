@@ -16,10 +16,12 @@ SOLVED_STATUSES = ("solved", "solved_inaccurate")
 
 
 def sliding_std(signal, window: int = SMOOTHNESS_WINDOW) -> float:
-    """sigma_mov of Eq. 57: sqrt(mean over windows of the within-window variance)."""
+    """sigma_mov of Eq. 57: sqrt(mean over windows of the within-window variance); a signal
+    shorter than the window is one window."""
     signal = np.asarray(signal, dtype=float)
-    if signal.size < window:
-        raise ValueError(f"sliding_std: need at least {window} samples, got {signal.size}")
+    if signal.size == 0:
+        raise ValueError("sliding_std: empty signal")
+    window = min(window, signal.size)
     return float(np.sqrt(np.mean(np.var(sliding_window_view(signal, window), axis=-1))))
 
 
@@ -51,7 +53,7 @@ def compute_metrics(lateral_error_m, heading_error_rad, wheel_angles_rad, solve_
     out.update({f"lateral_error_{k}_m": v for k, v in _stats(lateral).items()})
     out.update({f"heading_error_{k}_deg": v for k, v in _stats(heading, 180.0 / math.pi).items()})
     out["input_smoothness_sigma_avg"] = input_smoothness(wheel_angles_rad)
-    out["input_smoothness_window_samples"] = SMOOTHNESS_WINDOW
+    out["input_smoothness_window_samples"] = min(SMOOTHNESS_WINDOW, lateral.size)
     out["solve_time_median_ms"] = float(np.median(times_ms))
     out["solve_time_p99_ms"] = float(np.percentile(times_ms, 99))
     out["solve_time_max_ms"] = float(times_ms.max())

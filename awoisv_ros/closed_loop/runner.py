@@ -112,5 +112,6 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
                    duration_s=float(series["t"][-1]) if series["t"].size else 0.0,
                    step_time_median_ms=float(np.median(series["step_time_s"]) * 1e3),
                    step_time_p99_ms=float(np.percentile(series["step_time_s"], 99) * 1e3),
+                   step_time_max_ms=float(np.max(series["step_time_s"]) * 1e3),
                    completed=bool(scenario.finished(s_true, plant.state.t) or duration is not None))
     return ClosedLoopResult(controller, scenario.name, series, statuses, metrics)

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from .. import kinematics
+from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
 from .config import MpcConfig
 from .discretization import zoh
@@ -61,6 +61,7 @@ class LtvMpc:
                         verbose=False, check_termination=5)
         self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings, cfg.accept_residual)
         self._losm_h = vehicle.half_track + cfg.losm_margin
+        self._wheel_pos = vehicle.wheel_positions
         self.reset()
 
     def reset(self) -> None:
@@ -106,8 +107,8 @@ class LtvMpc:
         if reason:
             return self._safe_command(reason, SolveStatus.REJECTED_INPUT, t0)
         cfg, n = self.cfg, self.n
-        x_meas = meas.as_array()
         v = self._speed = float(meas.v)
+        x_meas = self._low_speed_measurement(meas.as_array(), v)
         x_init = self._initial_state(x_meas)
         s0 = x_init[S]
         x_init = x_init.copy()
@@ -119,7 +120,7 @@ class LtvMpc:
         f0, a, b = f0[0], a[0], b[0]
         c = f0 - a @ x_init - b @ u_lin
         ad, bd, cd = zoh(a, b, c, [cfg.mpc_period, cfg.control_period])
-        c_stages = np.tile(cd[0], (n, 1))
+        c_stages = np.repeat(cd[0][None, :], n, axis=0)
         # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)
         denom = 1.0 - kappa[:n] * x_init[D]
         ds_k = v * math.cos(x_init[E_PSI] + x_init[BETA]) / np.where(np.abs(denom) < 0.1, 0.1, denom)
@@ -134,7 +135,7 @@ class LtvMpc:
         losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
         tight = self._tightening(losm_b)
         u_lo, u_hi = self._input_box(cfg.input_limit - tight["u"])
-        c_delta = kinematics.wheel_angle_jacobian(u_lin[0], u_lin[1], self.vehicle.wheel_positions)
+        c_delta = kinematics.wheel_angle_jacobian_unchecked(u_lin[0], u_lin[1], self._wheel_pos)
         self.qp.update(x_init=x_init, ad=ad[0], bd=bd[0], c=c_stages, x_ref=x_ref, u_ref=u_ref,
                        u_lo=u_lo, u_hi=u_hi, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
                        r_max=max(cfg.r_max - tight["r"], 0.0),
@@ -160,6 +161,19 @@ class LtvMpc:
         return self._emit(u, status, sol, t0, reason, predicted)
 
     # ---- helpers ---------------------------------------------------------------------------------
+    def _low_speed_measurement(self, x: np.ndarray, v: float) -> np.ndarray:
+        """Below the model's hand-over speed the measured sideslip (the angle of a near-zero, noisy
+        velocity) and yaw rate carry no information: blend them, with the same weight as the
+        model, into their kinematic values beta_R and v tan(theta_R) of the last command."""
+        w = dynamics.handover_weight(v)
+        if w == 1.0:
+            return x
+        x = x.copy()
+        theta_r, beta_r = self.u_applied
+        x[BETA] = w * x[BETA] + (1.0 - w) * beta_r
+        x[R] = w * x[R] + (1.0 - w) * v * math.tan(theta_r)
+        return x
+
     def _project(self, u) -> np.ndarray:
         """Clip u into the input box and the exact LoSM set (|C0| >= M/2 + margin)."""
         lim = self.cfg.input_limit
@@ -176,8 +190,7 @@ class LtvMpc:
         return self._plan_u[k], self._plan_x
 
     def _emit(self, u, status, sol, t0, reason, predicted) -> Command:
-        delta = kinematics.wheel_angles(u[0], u[1], self.vehicle.wheel_positions,
-                                        previous=self.wheel_angles)
+        delta = kinematics.wheel_angles_unchecked(u[0], u[1], self._wheel_pos, previous=self.wheel_angles)
         self.u_applied, self.wheel_angles = u, delta
         e, e_fb = self._tube_info()
         return Command(float(u[0]), float(u[1]), delta, status, sol.iterations, sol.solve_time_s,

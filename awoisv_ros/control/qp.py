@@ -209,6 +209,30 @@ class MpcQp:
         self._losm_sign = np.tile([-1.0, 1.0], n)
         self._rate_now_idx = np.concatenate([np.arange(s.start, s.stop) for s in rate_now])
         self._rate_prev_idx = np.concatenate([np.arange(s.start, s.stop) for s in rate_prev])
+        self._views = v = self._index_views()
+        # the one-sided rows keep their infinite side for good
+        self.u[v["band_lo"]] = self.u[v["yaw_lo"]] = self.u[v["losm_lo"]] = INF
+        self.l[v["band_hi"]] = self.l[v["yaw_hi"]] = self.l[v["losm_hi"]] = -INF
+
+    def _index_views(self) -> dict:
+        """(stage, entry)-shaped index arrays into the value, q, l and u vectors."""
+        n, nw = self.n, self.n_wheels
+        xs = np.arange(NX * n).reshape(n, NX)
+        beta_rows = np.arange(self.r_beta.start, self.r_beta.stop).reshape(n, 2)
+        yaw_rows = np.arange(self.r_yaw.start, self.r_yaw.stop).reshape(n, 2)
+        losm_rows = np.arange(self.r_losm.start, self.r_losm.stop).reshape(n, 2)
+        return {
+            "a": self._a_idx.reshape(n, NX * NX), "b": self._b_idx.reshape(n, NX * NU),
+            "rate_now": self._rate_now_idx.reshape(n, nw * NU),
+            "rate_prev": self._rate_prev_idx.reshape(n - 1, nw * NU),
+            "q_x": xs, "q_xn": np.arange(NX * n, NX * (n + 1)),
+            "q_u": self.iu0 + np.arange(NU * n).reshape(n, NU),
+            "band_lo": beta_rows[:, 0], "band_hi": beta_rows[:, 1],
+            "yaw_lo": yaw_rows[:, 0], "yaw_hi": yaw_rows[:, 1],
+            "ubox": np.arange(self.r_ubox.start, self.r_ubox.stop).reshape(n, NU),
+            "losm_lo": losm_rows[:, 1], "losm_hi": losm_rows[:, 0],
+            "rate_first": np.arange(self.r_rate.start, self.r_rate.start + nw),
+        }
 
     # ---- per-step update -----------------------------------------------------------------------
     def update(self, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_band, r_max,
@@ -216,41 +240,34 @@ class MpcQp:
         """Write this step's numbers. x_init (NX,); ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
         x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,); beta_band, r_max scalars (tightened);
         terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a + losm_b beta (beta rows sign-mirrored);
-        c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| per stage (rad)."""
-        n, w = self.n, self.weights
-        vals = self._values
-        vals[self._a_idx] = np.tile(-ad.ravel(), n)
-        vals[self._b_idx] = np.tile(-bd.ravel(), n)
+        c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| per stage (rad).
+        Every write goes through precomputed (stage, entry) index views, broadcasting the shared
+        per-stage values."""
+        vals, w, v = self._values, self.weights, self._views
+        vals[v["a"]] = -ad.ravel()
+        vals[v["b"]] = -bd.ravel()
         vals[self._losm_idx] = self._losm_sign * losm_b
-        vals[self._rate_now_idx] = np.tile(c_delta.ravel(), n)
-        vals[self._rate_prev_idx] = np.tile(-c_delta.ravel(), n - 1)
+        vals[v["rate_now"]] = c_delta.ravel()
+        vals[v["rate_prev"]] = -c_delta.ravel()
         q = self.q
-        for k in range(n):
-            q[self.ix(k, 0):self.ix(k, 0) + NX] = -2.0 * w.q * x_ref[k]
-            q[self.iu(k, 0):self.iu(k, 0) + NU] = -2.0 * w.r * u_ref[k]
-        q[self.ix(n, 0):self.ix(n, 0) + NX] = -2.0 * w.pf * x_ref[n]
+        q[v["q_x"]] = -2.0 * w.q * x_ref[:-1]
+        q[v["q_xn"]] = -2.0 * w.pf * x_ref[-1]
+        q[v["q_u"]] = -2.0 * w.r * u_ref
         lo, hi = self.l, self.u
         lo[self.r_init] = hi[self.r_init] = x_init
         lo[self.r_dyn] = hi[self.r_dyn] = c.ravel()
-        lo[self.r_beta] = np.tile([-beta_band, -INF], n)
-        hi[self.r_beta] = np.tile([INF, beta_band], n)
-        lo[self.r_yaw] = np.tile([-r_max, -INF], n)
-        hi[self.r_yaw] = np.tile([INF, r_max], n)
+        lo[v["band_lo"]], hi[v["band_hi"]] = -beta_band, beta_band
+        lo[v["yaw_lo"]], hi[v["yaw_hi"]] = -r_max, r_max
         d_f, e_f = terminal_halfwidth
-        e_ref_n = x_ref[n, E_PSI]
+        e_ref_n = x_ref[-1, E_PSI]
         lo[self.r_term] = [-d_f, -INF, e_ref_n - e_f, -INF]
         hi[self.r_term] = [INF, d_f, INF, e_ref_n + e_f]
-        lo[self.r_ubox] = np.tile(u_lo, n)
-        hi[self.r_ubox] = np.tile(u_hi, n)
-        lo[self.r_losm] = np.tile([-INF, -losm_a], n)
-        hi[self.r_losm] = np.tile([losm_a, INF], n)
+        lo[v["ubox"]], hi[v["ubox"]] = u_lo, u_hi
+        lo[v["losm_lo"]], hi[v["losm_hi"]] = -losm_a, losm_a
+        lo[self.r_rate], hi[self.r_rate] = -rate_bound, rate_bound
         prev_rate = c_delta @ u_prev
-        lo_rate = np.full((n, self.n_wheels), -rate_bound)
-        hi_rate = np.full((n, self.n_wheels), rate_bound)
-        lo_rate[0] += prev_rate
-        hi_rate[0] += prev_rate
-        lo[self.r_rate] = lo_rate.ravel()
-        hi[self.r_rate] = hi_rate.ravel()
+        lo[v["rate_first"]] += prev_rate
+        hi[v["rate_first"]] += prev_rate
         self.solver.update(q=q, l=lo, u=hi, Ax=vals[self._perm])
 
     def solve(self) -> QpSolution:

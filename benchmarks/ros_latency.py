@@ -1,0 +1,110 @@
+"""ROS loop timing benchmark: odometry-in -> CAN-frame-out latency and missed 20 ms periods.
+
+    python -m benchmarks.ros_latency [--duration 180] [--out results/bench/ros_latency.json]
+
+Runs the HIL system in real time at 50 Hz (awoisv-hil --realtime: every node its own process,
+CAN over udp_multicast inside a private network namespace; the script re-executes itself in one
+like the runner) on Case 3 for `duration` seconds and reports, per control cycle computed by the
+controller:
+- latency: from the /odom stamp (the plant's publication time) to the end of the DriveCmd send
+  in can_bridge (median, p99, max), and the same minus the controller's step time (what the ROS
+  layer itself adds: DDS hops, message conversion, CAN encoding);
+- missed periods: 20 ms plant periods in which the ECU received no complete command cycle;
+- plant overruns (periods the plant itself started late), CPU per node and the load average.
+Targets (issue 4): median <= 3 ms, p99 <= 10 ms, zero missed periods.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from awoisv_ros.bag.reader import read_run
+from awoisv_ros.hil import isolation
+from awoisv_ros.hil.runner import HilOptions, run_hil
+
+TARGETS = {"median_ms": 3.0, "p99_ms": 10.0, "missed_periods": 0}
+
+
+def _stats(values_ms) -> dict:
+    a = np.asarray(values_ms, dtype=float)
+    if a.size == 0:
+        return {}
+    return {"samples": int(a.size), "median_ms": float(np.median(a)), "p99_ms": float(np.percentile(a, 99)),
+            "max_ms": float(a.max())}
+
+
+def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
+            niceness: int = 0) -> dict:
+    load_before = os.getloadavg()
+    result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
+                                report=False, compose_tracker=compose_tracker, niceness=niceness),
+                     log=lambda *a: None)
+    load_after = os.getloadavg()
+    stats_file = Path(result.run_dir) / "can_bridge_stats.json"
+    can = json.loads(stats_file.read_text()) if stats_file.is_file() else {}
+    latency = dict(zip(can.get("latency_stamp_ns", []), can.get("latency_ms", [])))
+    run = read_run(result.bag)
+    status = run.get("/awoisv/mpc_status")
+    step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
+    cycles = [s for s in latency if s in step_ms]          # controller cycles (not watchdog cycles)
+    plant = result.plant
+    ticks = max(plant.get("ticks", 0), 1)
+    return {
+        "scenario": scenario, "duration_s": duration, "layout": "tracker composed" if compose_tracker
+        else "one process per node", "isolation": result.mode,
+        "latency": _stats([latency[s] for s in cycles]),
+        "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in cycles]),
+        "controller_step": _stats([step_ms[s] for s in cycles]),
+        "missed_periods": plant.get("missed_periods"), "plant_ticks": plant.get("ticks"),
+        "plant_overruns": plant.get("overruns"), "plant_max_late_ms": plant.get("max_late_ms"),
+        "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
+        "cpu_ms_per_period": {k: round(v / ticks * 1e3, 3) for k, v in result.cpu_s.items()},
+        "load_average_1min": [round(load_before[0], 2), round(load_after[0], 2)], "cpus": os.cpu_count(),
+        "niceness": niceness if os.geteuid() == 0 or niceness >= 0 else 0,
+        "node_deaths": result.deaths, "run_dir": result.run_dir,
+    }
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    ap = argparse.ArgumentParser(prog="ros_latency", description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=180.0, help="real-time run length, s (default 180)")
+    ap.add_argument("--scenario", default="case3")
+    ap.add_argument("--out", default="results/bench/ros_latency.json")
+    ap.add_argument("--nice", type=int, default=0,
+                    help="nice increment of the node processes, e.g. -5 to favour the loop over background "
+                         "load (negative values need root; CFS, not a real-time scheduler)")
+    ap.add_argument("--compose-tracker", action="store_true",
+                    help="also measure with path_preprocessor..can_bridge composed in one process")
+    args = ap.parse_args(argv)
+    if not isolation.in_private_netns() and isolation.unshare_flags() is not None:
+        isolation.reexec_in_netns([sys.executable, "-m", "benchmarks.ros_latency", *argv])
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    runs = [measure(args.duration, out.parent / "ros_latency_runs", False, args.scenario, args.nice)]
+    if args.compose_tracker:
+        runs.append(measure(args.duration, out.parent / "ros_latency_runs", True, args.scenario, args.nice))
+    for r in runs:
+        lat = r["latency"]
+        r["meets_targets"] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \
+            lat["p99_ms"] <= TARGETS["p99_ms"] and r["missed_periods"] == TARGETS["missed_periods"]
+    report = {"targets": TARGETS, "runs": runs}
+    out.write_text(json.dumps(report, indent=2))
+    for r in runs:
+        lat, ros = r["latency"], r["latency_minus_controller_step"]
+        print(f"{r['layout']}: latency median {lat.get('median_ms', float('nan')):.2f} ms, p99 "
+              f"{lat.get('p99_ms', float('nan')):.2f} ms, max {lat.get('max_ms', float('nan')):.2f} ms "
+              f"(ROS layer without the controller step: median {ros.get('median_ms', float('nan')):.2f} ms); "
+              f"missed periods {r['missed_periods']} of {r['plant_ticks']}; nice {r['niceness']}; "
+              f"load {r['load_average_1min']}")
+    print(f"written {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
