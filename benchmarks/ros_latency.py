@@ -4,8 +4,8 @@
 
 Runs the HIL system in real time at 50 Hz (awoisv-hil --realtime: every node its own process,
 CAN over udp_multicast inside a private network namespace; the script re-executes itself in one
-like the runner) on Case 3 for `duration` seconds and reports, per control cycle computed by the
-controller:
+like the runner) for `duration` seconds on a closed circuit (or a given scenario, which may end
+earlier: Case 3 lasts about 85 s) and reports, per control cycle computed by the controller:
 - latency: from the /odom stamp (the plant's publication time) to the end of the DriveCmd send
   in can_bridge (median, p99, max), and the same minus the controller's step time (what the ROS
   layer itself adds: DDS hops, message conversion, CAN encoding);
@@ -22,12 +22,34 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from awoisv_ros.bag.reader import read_run
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.runner import HilOptions, run_hil
 
 TARGETS = {"median_ms": 3.0, "p99_ms": 10.0, "missed_periods": 0}
+# A closed circuit (so the run lasts as long as asked: case3 ends after about 85 s): two 50 m
+# straights joined by 180 deg turns of R 25 m with 20 m clothoid entries and exits, 5 m/s.
+_TURN = [{"type": "clothoid", "length": 20.0, "kappa_start": 0.0, "kappa_end": 0.04},
+         {"type": "arc", "radius": 25.0, "direction": "left", "angle_deg": 180.0 - 2 * 22.918311805232928},
+         {"type": "clothoid", "length": 20.0, "kappa_start": 0.04, "kappa_end": 0.0}]
+CIRCUIT = {"name": "latency_circuit", "description": "closed circuit for the ROS latency benchmark",
+           "speed": 5.0, "closed": True, "ds": 0.05, "start": {"x": 0.0, "y": 0.0, "heading_deg": 0.0},
+           "initial": {"s": 0.0, "d": 0.0, "e_psi_deg": 0.0},
+           "segments": [{"type": "straight", "length": 50.0}, *_TURN, {"type": "straight", "length": 50.0}, *_TURN]}
+
+
+def circuit_file(directory: Path, duration: float) -> Path:
+    """The benchmark circuit as a scenario file whose time limit exceeds `duration` (s)."""
+    from awoisv_ros.frenet import load_scenario
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / "latency_circuit.yaml"
+    path.write_text(yaml.safe_dump({**CIRCUIT, "stop": {"at": "end_of_path", "time_factor": 1.0}}))
+    lap = load_scenario(path).nominal_duration
+    path.write_text(yaml.safe_dump({**CIRCUIT, "stop": {"at": "end_of_path",
+                                                         "time_factor": float(duration / lap + 2.0)}}))
+    return path
 
 
 def _stats(values_ms) -> dict:
@@ -74,7 +96,8 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ap = argparse.ArgumentParser(prog="ros_latency", description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=180.0, help="real-time run length, s (default 180)")
-    ap.add_argument("--scenario", default="case3")
+    ap.add_argument("--scenario", default="circuit",
+                    help="'circuit' (closed track, runs as long as --duration) or a scenario name/file")
     ap.add_argument("--out", default="results/bench/ros_latency.json")
     ap.add_argument("--nice", type=int, default=0,
                     help="nice increment of the node processes, e.g. -5 to favour the loop over background "
@@ -86,6 +109,8 @@ def main(argv=None) -> int:
         isolation.reexec_in_netns([sys.executable, "-m", "benchmarks.ros_latency", *argv])
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    if args.scenario == "circuit":
+        args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))
     runs = [measure(args.duration, out.parent / "ros_latency_runs", False, args.scenario, args.nice)]
     if args.compose_tracker:
         runs.append(measure(args.duration, out.parent / "ros_latency_runs", True, args.scenario, args.nice))
