@@ -46,6 +46,15 @@ class ClosedLoopResult:
                 fh.write(",".join(f"{c[i]:.6g}" for c in cols) + f",{self.statuses[i]}\n")
 
 
+REVERSE_SPEED = 0.3  # m/s: below -this the reference horizon runs backwards along the path
+
+
+def horizon_speed(v: float) -> float:
+    """Speed (m/s) that steps the reference horizon: signed when clearly reversing, else |v|, so
+    measurement noise at standstill cannot flip the horizon's direction."""
+    return v if v < -REVERSE_SPEED else abs(v)
+
+
 def _measured_frenet(path, state, s_hint):
     s, d, e_psi = path.frenet_state(state.x, state.y, state.psi, s_hint)
     return s, d, e_psi
@@ -81,7 +90,7 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
         meas = plant.measure()
         s_meas, d_meas, e_meas = _measured_frenet(path, meas, s_meas)
         v_meas = meas.v
-        ref = path.horizon(s_meas, abs(v_meas), t_mpc, n)
+        ref = path.horizon(s_meas, horizon_speed(v_meas), t_mpc, n)
         cmd = ctrl.step(MeasuredState(s_meas, d_meas, e_meas, meas.beta, meas.r, v_meas), ref)
         if cmd.safe_stop:
             v_ref, a_ref = 0.0, 0.0

@@ -140,14 +140,16 @@ class LtvMpc:
                        u_lo=u_lo, u_hi=u_hi, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
                        r_max=max(cfg.r_max - tight["r"], 0.0),
                        terminal_halfwidth=(cfg.terminal_d, cfg.terminal_e_psi),
-                       losm_a=losm_a - tight["theta"], losm_b=losm_b, c_delta=c_delta,
-                       u_prev=u_lin, rate_bound=cfg.steer_rate_max * cfg.mpc_period)
+                       losm_a=losm_a - tight["theta"], losm_a_first=losm_a, losm_b=losm_b,
+                       c_delta=c_delta, u_prev=u_lin, rate_bound=cfg.steer_rate_max * cfg.mpc_period,
+                       rate_bound_first=cfg.steer_rate_max * cfg.control_period)
         sol = self.qp.solve()
         if sol.ok:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
-            self._plan_u, self._plan_x = sol.u.copy(), sol.x.copy()
+            predicted = sol.x + np.eye(NX)[S] * s0
+            self._plan_u, self._plan_x = sol.u.copy(), predicted
             self._fallback_steps = 0
-            u_nominal, reason, predicted = sol.u[0], "", sol.x + np.eye(NX)[S] * s0
+            u_nominal, reason = sol.u[0], ""
         else:
             plan = self._shifted_plan()
             if plan is None:
@@ -187,7 +189,7 @@ class LtvMpc:
         self._fallback_steps += 1
         elapsed = self._fallback_steps * self.cfg.control_period
         k = min(int(elapsed / self.cfg.mpc_period), self.n - 1)
-        return self._plan_u[k], self._plan_x
+        return self._plan_u[k], self._plan_x[k:]
 
     def _emit(self, u, status, sol, t0, reason, predicted) -> Command:
         delta = kinematics.wheel_angles_unchecked(u[0], u[1], self._wheel_pos, previous=self.wheel_angles)

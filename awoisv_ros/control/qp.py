@@ -11,7 +11,8 @@ states x = [s, d, e_psi, beta, r], inputs u = [theta_R, beta_R], slacks of the s
          terminal set |d_N| <= d_f + eps_f, |e_N - eref_N| <= e_f + eps_f   (soft)
          u_lo <= u_k <= u_hi                                     (hard boxes)
          |theta_R,k| <= a + b beta_R,k                           (LoSM, convexified: hard)
-         |C_delta (u_k - u_{k-1})| <= omega_max T_mpc            (steering rate, u_{-1} = u_prev)
+         |C_delta (u_k - u_{k-1})| <= omega_max T_mpc            (steering rate between stages)
+         |C_delta (u_0 - u_prev)|  <= omega_max T_control        (the command applied now)
 
 Each step only values change: `update` writes q, l, u and the A-matrix values in place through a
 precomputed index map (no setup, no sparse rebuild); OSQP keeps its workspace and warm start.
@@ -236,11 +237,14 @@ class MpcQp:
 
     # ---- per-step update -----------------------------------------------------------------------
     def update(self, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_band, r_max,
-               terminal_halfwidth, losm_a, losm_b, c_delta, u_prev, rate_bound) -> None:
+               terminal_halfwidth, losm_a, losm_a_first, losm_b, c_delta, u_prev, rate_bound,
+               rate_bound_first) -> None:
         """Write this step's numbers. x_init (NX,); ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
         x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,); beta_band, r_max scalars (tightened);
         terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a + losm_b beta (beta rows sign-mirrored);
-        c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| per stage (rad).
+        losm_a_first: the (untightened) bound of stage 0, which must keep u_prev feasible;
+        c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| between stages (rad);
+        rate_bound_first: max |delta change| from u_prev to u_0 (rad, one control period).
         Every write goes through precomputed (stage, entry) index views, broadcasting the shared
         per-stage values."""
         vals, w, v = self._values, self.weights, self._views
@@ -264,10 +268,11 @@ class MpcQp:
         hi[self.r_term] = [INF, d_f, INF, e_ref_n + e_f]
         lo[v["ubox"]], hi[v["ubox"]] = u_lo, u_hi
         lo[v["losm_lo"]], hi[v["losm_hi"]] = -losm_a, losm_a
+        lo[v["losm_lo"][0]], hi[v["losm_hi"][0]] = -losm_a_first, losm_a_first
         lo[self.r_rate], hi[self.r_rate] = -rate_bound, rate_bound
         prev_rate = c_delta @ u_prev
-        lo[v["rate_first"]] += prev_rate
-        hi[v["rate_first"]] += prev_rate
+        lo[v["rate_first"]] = prev_rate - rate_bound_first
+        hi[v["rate_first"]] = prev_rate + rate_bound_first
         self.solver.update(q=q, l=lo, u=hi, Ax=vals[self._perm])
 
     def solve(self) -> QpSolution:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -60,9 +60,11 @@ def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.
     return k
 
 
-def gain_fingerprint(cfg: MpcConfig) -> dict:
-    """The configuration the gains and tube depend on (to tell whether a stored table is current)."""
-    return {"feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
+def gain_fingerprint(cfg: MpcConfig, vehicle: VehicleParams) -> dict:
+    """The configuration the gains and tube depend on (to tell whether a stored table is current):
+    the controller settings and every vehicle parameter of the prediction model."""
+    return {"vehicle": {f.name: getattr(vehicle, f.name) if f.name != "axle_x" else list(vehicle.axle_x)
+                        for f in fields(vehicle)},"feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
             "q_diag": list(cfg.q_diag), "r_diag": list(cfg.r_diag), "k_e": list(cfg.k_e),
             "control_period": cfg.control_period}
 
@@ -140,7 +142,7 @@ def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=DEFAU
         rows.append(h)
         gains.append(k)
     return TubeTable(speeds, np.array(rows), np.array(gains), np.concatenate([[0.0], w]),
-                     gain_fingerprint(cfg))
+                     gain_fingerprint(cfg, vehicle))
 
 
 def main(argv=None) -> int:

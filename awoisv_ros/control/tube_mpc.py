@@ -28,7 +28,7 @@ def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
     disturbance = DEFAULT_DISTURBANCE
     if TUBE_TABLE_FILE.exists():
         table = TubeTable.load(TUBE_TABLE_FILE)
-        if table.fingerprint == gain_fingerprint(cfg):
+        if table.fingerprint == gain_fingerprint(cfg, vehicle):
             return table
         disturbance = table.disturbance[1:]
     return synthesize(vehicle, cfg, disturbance)

@@ -95,4 +95,6 @@ def validate_inputs(meas, ref, horizon: int, cfg) -> str:
         return "reference relative heading outside (-pi/2, pi/2)"
     if np.any(np.abs(kappa[:horizon + 1]) > 1.0):
         return "reference curvature above 1 1/m"
+    if np.any(np.abs(kappa[:horizon + 1] * meas.d) >= 0.9):
+        return "|kappa d| >= 0.9: the vehicle is near the path's centre of curvature"
     return ""

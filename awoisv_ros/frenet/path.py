@@ -370,7 +370,8 @@ class ReferencePath:
                 v_min: float = HORIZON_MIN_SPEED) -> ReferenceHorizon:
         """Reference at s_k, k = 0..n, stepping s_k+1 = s_k + v_k dt (m, m/s, s).
 
-        use_v_ref=False: v_k = max(v, v_min) for all k (the MPC's constant-speed horizon).
+        use_v_ref=False: v_k = max(v, v_min) for all k (the MPC's constant-speed horizon); a
+        negative v (reversing) steps backwards along the path with |v_k| = max(|v|, v_min).
         use_v_ref=True: the path's reference speed, floored at v_min, drives the stepping (exact
         travel-time inversion on the tables; v is then unused). Table lookups only (np.interp).
         """
@@ -383,7 +384,7 @@ class ReferencePath:
         k = np.arange(int(n) + 1)
         L = self._length
         if not use_v_ref:
-            v_eff = max(v, v_min)
+            v_eff = -max(-v, v_min) if v < 0.0 else max(v, v_min)
             s_k = s0 + v_eff * dt * k
             v_k = np.full(k.size, v_eff)
         else:
