@@ -9,8 +9,12 @@ earlier: Case 3 lasts about 85 s) and reports, per control cycle computed by the
 - latency: from the /odom stamp (the plant's publication time) to the end of the DriveCmd send
   in can_bridge (median, p99, max), and the same minus the controller's step time (what the ROS
   layer itself adds: DDS hops, message conversion, CAN encoding);
-- missed periods: 20 ms plant periods in which the ECU received no complete command cycle;
-- plant overruns (periods the plant itself started late), CPU per node and the load average.
+- deadline misses of the ROS loop: odometry samples answered by no controller cycle or by one
+  later than the 20 ms period (from the bag and the latency log);
+- missed periods as the plant sees them: 20 ms periods in which the ECU received no complete
+  command cycle (these also grow when the plant itself is late: its overruns shorten the next
+  period);
+- plant overruns (periods the plant published late), CPU per node and the load average.
 Targets (issue 4): median <= 3 ms, p99 <= 10 ms, zero missed periods.
 """
 from __future__ import annotations
@@ -74,6 +78,11 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     status = run.get("/awoisv/mpc_status")
     step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
     cycles = [s for s in latency if s in step_ms]          # controller cycles (not watchdog cycles)
+    odom = run.get("/odom")
+    odom_stamps = set(odom.stamp_ns.tolist()) if odom else set()
+    period_ms = 20.0
+    no_cycle = sorted(odom_stamps - set(cycles))
+    late = [s for s in cycles if latency[s] > period_ms]
     plant = result.plant
     ticks = max(plant.get("ticks", 0), 1)
     return {
@@ -82,6 +91,8 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "latency": _stats([latency[s] for s in cycles]),
         "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in cycles]),
         "controller_step": _stats([step_ms[s] for s in cycles]),
+        "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
+        "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
         "missed_periods": plant.get("missed_periods"), "plant_ticks": plant.get("ticks"),
         "plant_overruns": plant.get("overruns"), "plant_max_late_ms": plant.get("max_late_ms"),
         "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
@@ -117,7 +128,8 @@ def main(argv=None) -> int:
     for r in runs:
         lat = r["latency"]
         r["meets_targets"] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \
-            lat["p99_ms"] <= TARGETS["p99_ms"] and r["missed_periods"] == TARGETS["missed_periods"]
+            lat["p99_ms"] <= TARGETS["p99_ms"] and r["deadline_misses"] == TARGETS["missed_periods"] \
+            and r["missed_periods"] == TARGETS["missed_periods"]
     report = {"targets": TARGETS, "runs": runs}
     out.write_text(json.dumps(report, indent=2))
     for r in runs:
@@ -125,7 +137,8 @@ def main(argv=None) -> int:
         print(f"{r['layout']}: latency median {lat.get('median_ms', float('nan')):.2f} ms, p99 "
               f"{lat.get('p99_ms', float('nan')):.2f} ms, max {lat.get('max_ms', float('nan')):.2f} ms "
               f"(ROS layer without the controller step: median {ros.get('median_ms', float('nan')):.2f} ms); "
-              f"missed periods {r['missed_periods']} of {r['plant_ticks']}; nice {r['niceness']}; "
+              f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
+              f"{r['missed_periods']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")
     print(f"written {out}")
     return 0
