@@ -18,8 +18,10 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 
 install: $(STAMP)
 
+# Main job: the one-command HIL run of Case 3 (every node its own process, sim time, all traffic
+# kept on this machine, no root and no vcan needed), then the report from its bag.
 demo: $(STAMP)
-	$(BIN)/awoisv-model-study --out $(OUT)/model_study
+	$(BIN)/awoisv-hil --scenario case3 --out $(OUT)/hil
 
 # pytest exit code 5 (nothing collected) counts as a failure, not a pass.
 test: $(STAMP)

@@ -15,7 +15,7 @@ CONSOLE_SCRIPTS = [
     ("can_bridge", "awoisv_ros.nodes.can_bridge:main"),
     ("plant_simulator", "awoisv_ros.nodes.plant_simulator:main"),
     ("recorder", "awoisv_ros.nodes.recorder:main"),
-    ("compose", "awoisv_ros.nodes.runtime:compose_main"),
+    ("awoisv_compose", "awoisv_ros.nodes.runtime:compose_main"),
     # tools
     ("awoisv-hil", "awoisv_ros.hil.runner:main"),
     ("awoisv-report", "awoisv_ros.bag.report:main"),

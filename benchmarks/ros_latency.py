@@ -109,16 +109,20 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=180.0, help="real-time run length, s (default 180)")
     ap.add_argument("--scenario", default="circuit",
                     help="'circuit' (closed track, runs as long as --duration) or a scenario name/file")
-    ap.add_argument("--out", default="results/bench/ros_latency.json")
+    ap.add_argument("--out", default="results/bench",
+                    help="output directory (ros_latency.json) or a .json file path")
     ap.add_argument("--nice", type=int, default=0,
                     help="nice increment of the node processes, e.g. -5 to favour the loop over background "
                          "load (negative values need root; CFS, not a real-time scheduler)")
     ap.add_argument("--compose-tracker", action="store_true",
                     help="also measure with path_preprocessor..can_bridge composed in one process")
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = ap.parse_args(argv)
     if not isolation.in_private_netns() and isolation.unshare_flags() is not None:
         isolation.reexec_in_netns([sys.executable, "-m", "benchmarks.ros_latency", *argv])
     out = Path(args.out)
+    if out.suffix != ".json":
+        out = out / "ros_latency.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     if args.scenario == "circuit":
         args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))

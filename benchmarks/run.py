@@ -10,7 +10,7 @@ import importlib
 import importlib.util
 from pathlib import Path
 
-BENCHMARKS = ("benchmarks.controller_bench",)
+BENCHMARKS = ("benchmarks.controller_bench", "benchmarks.ros_latency")
 
 
 def _available(module: str) -> bool:

@@ -15,6 +15,7 @@ from tqdm import tqdm
 
 from ..control import MeasuredState, MpcConfig, make_controller
 from ..frenet import Scenario
+from ..frenet.horizon import horizon_speed
 from ..metrics import compute_metrics
 from ..sim import PlantConfig, SpeedController, TruthPlant
 from ..vehicle import VehicleParams
@@ -44,15 +45,6 @@ class ClosedLoopResult:
             fh.write(",".join(header) + "\n")
             for i in range(len(self.statuses)):
                 fh.write(",".join(f"{c[i]:.6g}" for c in cols) + f",{self.statuses[i]}\n")
-
-
-REVERSE_SPEED = 0.3  # m/s: below -this the reference horizon runs backwards along the path
-
-
-def horizon_speed(v: float) -> float:
-    """Speed (m/s) that steps the reference horizon: signed when clearly reversing, else |v|, so
-    measurement noise at standstill cannot flip the horizon's direction."""
-    return v if v < -REVERSE_SPEED else abs(v)
 
 
 def _measured_frenet(path, state, s_hint):

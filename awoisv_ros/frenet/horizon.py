@@ -28,3 +28,12 @@ class ReferenceHorizon:
     def n(self) -> int:
         """Number of steps (the arrays hold n + 1 nodes)."""
         return self.s.size - 1
+
+
+REVERSE_SPEED = 0.3  # m/s: below -this the reference horizon runs backwards along the path
+
+
+def horizon_speed(v: float) -> float:
+    """Speed (m/s) that steps the reference horizon: signed when clearly reversing, else |v|, so
+    measurement noise at standstill cannot flip the horizon's direction."""
+    return v if v < -REVERSE_SPEED else abs(v)

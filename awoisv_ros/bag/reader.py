@@ -1,0 +1,148 @@
+"""Read a HIL bag (rosbags, no rclpy) into per-topic arrays keyed by header stamp.
+
+`read_run(path) -> BagRun`. Every stamped project topic becomes a `Series` (stamps in ns plus
+named arrays); the per-cycle controller status (/awoisv/mpc_status) defines the control steps.
+Layouts are those of awoisv_ros/nodes/conversions.py (docs/ros.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+from rosbags.highlevel import AnyReader
+
+from .writer import TYPESTORE
+
+_HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
+
+
+@dataclass
+class Series:
+    """Samples of one topic: stamps (ns, int64) and named columns (equal first dimension)."""
+
+    stamp_ns: np.ndarray
+    columns: dict
+
+    def __getitem__(self, key):
+        return self.columns[key]
+
+    def __len__(self) -> int:
+        return int(self.stamp_ns.size)
+
+    def at(self, stamps_ns) -> "Series":
+        """Rows whose stamps equal `stamps_ns` (all must be present; the first of duplicates)."""
+        order = np.argsort(self.stamp_ns, kind="stable")
+        sorted_stamps = self.stamp_ns[order]
+        idx = np.searchsorted(sorted_stamps, stamps_ns)
+        idx = np.clip(idx, 0, max(len(self) - 1, 0))
+        if len(self) == 0 or not np.array_equal(sorted_stamps[idx], stamps_ns):
+            raise ValueError("stamps missing from the series")
+        rows = order[idx]
+        return Series(np.asarray(stamps_ns), {k: v[rows] for k, v in self.columns.items()})
+
+    def has(self, stamps_ns) -> np.ndarray:
+        return np.isin(stamps_ns, self.stamp_ns)
+
+
+@dataclass
+class BagRun:
+    """Decoded bag: series per topic name, reference path (x, y), diagnostics, bag metadata."""
+
+    path: Path
+    metadata: dict
+    series: dict = field(default_factory=dict)
+    path_xy: np.ndarray | None = None
+    diagnostics: list = field(default_factory=list)   # (t_ns, name, level, message, values)
+    counts: dict = field(default_factory=dict)
+
+    def get(self, topic: str) -> Series | None:
+        return self.series.get(topic)
+
+
+def _ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _yaw(q) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _odometry(m) -> dict:
+    p, t = m.pose.pose, m.twist.twist
+    return {"x": p.position.x, "y": p.position.y, "yaw": _yaw(p.orientation), "vx": t.linear.x,
+            "vy": t.linear.y, "r": t.angular.z}
+
+
+def _joint_state(m) -> dict:
+    return {"names": tuple(m.name), "position": np.asarray(m.position, dtype=float),
+            "velocity": np.asarray(m.velocity, dtype=float)}
+
+
+def _horizon(m) -> dict:
+    if tuple(m.joint_names) != _HORIZON_JOINTS or not m.points:
+        raise ValueError("unexpected reference_horizon layout")
+    first = np.asarray(m.points[0].positions, dtype=float)
+    return dict(zip(_HORIZON_JOINTS, first))
+
+
+def _status(m) -> dict:
+    st = m.status[0]
+    values = {kv.key: kv.value for kv in st.values}
+    return {"status": values.get("status", ""), "iterations": float(values.get("iterations", "nan")),
+            "solve_time_s": float(values.get("solve_time_ms", "nan")) * 1e-3,
+            "step_time_s": float(values.get("step_time_ms", "nan")) * 1e-3,
+            "level": int(st.level), "message": st.message}
+
+
+def _vector(m) -> dict:
+    return {"x": m.vector.x, "y": m.vector.y, "z": m.vector.z}
+
+
+_DECODERS = {
+    "/odom": _odometry, "/awoisv/ground_truth": _odometry, "/awoisv/frenet_state": _odometry,
+    "/awoisv/wheel_state": _joint_state, "/awoisv/wheel_cmd": _joint_state,
+    "/awoisv/reference_horizon": _horizon, "/awoisv/mpc_status": _status,
+    "/awoisv/steer_cmd": _vector, "/awoisv/speed_cmd": _vector,
+}
+
+
+def read_run(path: str | Path) -> BagRun:
+    """Decode the project topics of the bag at `path` (a rosbag2 directory)."""
+    path = Path(path)
+    if not (path / "metadata.yaml").is_file():
+        raise ValueError(f"{path}: not a rosbag2 directory (no metadata.yaml)")
+    rows: dict[str, list] = {topic: [] for topic in _DECODERS}
+    info = yaml.safe_load((path / "metadata.yaml").read_text()).get("rosbag2_bagfile_information", {})
+    run = BagRun(path, dict(info.get("custom_data") or {}))
+    with AnyReader([path], default_typestore=TYPESTORE) as reader:
+        for conn, t_ns, raw in reader.messages():
+            run.counts[conn.topic] = run.counts.get(conn.topic, 0) + 1
+            if conn.topic not in _DECODERS and conn.topic not in ("/diagnostics", "/awoisv/reference_path"):
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            if conn.topic == "/awoisv/reference_path":
+                run.path_xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
+            elif conn.topic == "/diagnostics":
+                for st in msg.status:
+                    run.diagnostics.append((_ns(msg.header.stamp), st.name, int(st.level), st.message,
+                                            {kv.key: kv.value for kv in st.values}))
+            else:
+                rows[conn.topic].append((_ns(msg.header.stamp), _DECODERS[conn.topic](msg)))
+    for topic, samples in rows.items():
+        if not samples:
+            continue
+        stamps = np.array([s for s, _ in samples], dtype=np.int64)
+        columns = {}
+        for k in samples[0][1]:
+            values = [row[k] for _, row in samples]
+            if isinstance(values[0], (str, tuple)):
+                column = np.empty(len(values), dtype=object)
+                column[:] = values
+            else:
+                column = np.asarray(values, dtype=float)
+            columns[k] = column
+        run.series[topic] = Series(stamps, columns)
+    return run

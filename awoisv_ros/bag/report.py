@@ -1,0 +1,207 @@
+"""`awoisv-report BAG`: metrics.json (the offline closed loop's keys) and PNG plots from a HIL bag.
+
+Control steps are the cycles with a controller status on /awoisv/mpc_status. Errors follow the
+offline closed loop (awoisv_ros.closed_loop): the true state (/awoisv/ground_truth) projected on
+the scenario's reference path, heading error = e_psi - e_psi_ref(s) wrapped; the steps end where
+the scenario's stop rule (or the run's duration) ends the offline run. Without ground truth or a
+known scenario the measured Frenet state and the horizon's e_psi_ref are used instead
+(`error_source` says which). Metrics come from awoisv_ros.metrics.compute_metrics.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..frenet import load_scenario
+from ..metrics import compute_metrics
+from .reader import BagRun, read_run
+
+NS = 1e-9
+
+
+def _scenario_from(run: BagRun, name: str | None, speed: float | None):
+    name = name or run.metadata.get("scenario")
+    if not name:
+        return None
+    if speed is None and run.metadata.get("speed"):
+        speed = float(run.metadata["speed"]) or None
+    return load_scenario(name, speed=speed)
+
+
+def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dict:
+    """Per-control-step arrays: t (s from the first step), lateral/heading error, wheel commands,
+    solver figures, statuses, true pose and speed where available."""
+    status = run.get("/awoisv/mpc_status")
+    wheels = run.get("/awoisv/wheel_cmd")
+    if status is None or wheels is None or len(status) == 0:
+        raise ValueError(f"{run.path}: no /awoisv/mpc_status or /awoisv/wheel_cmd messages")
+    stamps = np.unique(status.stamp_ns)
+    stamps = stamps[wheels.has(stamps)]
+    truth = run.get("/awoisv/ground_truth")
+    use_truth = scenario is not None and truth is not None and bool(np.all(truth.has(stamps)))
+    source = "ground_truth" if use_truth else "measured"
+    if not use_truth:
+        frenet, horizon = run.get("/awoisv/frenet_state"), run.get("/awoisv/reference_horizon")
+        if frenet is None or horizon is None:
+            raise ValueError(f"{run.path}: neither ground truth with a scenario nor measured Frenet state")
+        stamps = stamps[frenet.has(stamps) & horizon.has(stamps)]
+    t = (stamps - stamps[0]) * NS
+    out = {"t": t, "stamp_ns": stamps, "error_source": source}
+    if use_truth:
+        tr = truth.at(stamps)
+        path = scenario.path
+        s_hint = scenario.initial.s
+        s_true, d, e = (np.empty(stamps.size) for _ in range(3))
+        for i, (x, y, yaw) in enumerate(zip(tr["x"], tr["y"], tr["yaw"])):
+            s_hint, d[i], e[i] = path.frenet_state(float(x), float(y), float(yaw), s_hint)
+            s_true[i] = s_hint
+        e_ref = np.asarray(path.e_psi_ref_at(s_true), dtype=float)
+        keep = np.ones(stamps.size, dtype=bool)
+        finished = [scenario.finished(s, tt) for s, tt in zip(s_true, t)]
+        if any(finished):
+            keep[int(np.argmax(finished)):] = False
+        out.update(s=s_true, lateral=d, e_psi=e, e_psi_ref=e_ref, x=tr["x"], y=tr["y"],
+                   v=np.copysign(np.hypot(tr["vx"], tr["vy"]), tr["vx"]))
+    else:
+        fr, hz = frenet.at(stamps), horizon.at(stamps)
+        e_ref = hz["e_psi_ref"]
+        keep = np.ones(stamps.size, dtype=bool)
+        out.update(s=fr["x"], lateral=fr["y"], e_psi=fr["yaw"], e_psi_ref=e_ref,
+                   v=np.copysign(np.hypot(fr["vx"], fr["vy"]), fr["vx"]))
+    out["heading_error"] = np.remainder(out["e_psi"] - out["e_psi_ref"] + math.pi, 2 * math.pi) - math.pi
+    if duration is not None:
+        keep &= t < duration - 1e-9
+    st = status.at(stamps)
+    out.update(wheel_cmd=np.asarray(wheels.at(stamps)["position"], dtype=float), status=st["status"],
+               iterations=st["iterations"], solve_time_s=st["solve_time_s"], step_time_s=st["step_time_s"])
+    speed = run.get("/awoisv/speed_cmd")
+    if speed is not None and np.all(speed.has(stamps)):
+        out["v_cmd"] = speed.at(stamps)["x"]
+    return {k: (v[keep] if isinstance(v, np.ndarray) and v.shape[:1] == keep.shape else v) for k, v in out.items()}
+
+
+def bag_metrics(run: BagRun, steps: dict) -> dict:
+    metrics = compute_metrics(steps["lateral"], steps["heading_error"], steps["wheel_cmd"],
+                              steps["solve_time_s"], steps["iterations"], list(steps["status"]))
+    plant = [d for d in run.diagnostics if d[1].startswith("plant_simulator")]
+    last_plant = plant[-1][4] if plant else {}
+    errors = sorted({f"{name}: {msg}" for _, name, level, msg, _ in run.diagnostics if level == 2})
+    metrics.update(error_source=steps["error_source"], duration_s=float(steps["t"][-1]) if steps["t"].size else 0.0,
+                   step_time_median_ms=float(np.median(steps["step_time_s"]) * 1e3),
+                   step_time_p99_ms=float(np.percentile(steps["step_time_s"], 99) * 1e3),
+                   dropped_periods=int(last_plant.get("missed_periods", 0)) if last_plant else None,
+                   ecu_timeouts=int(last_plant.get("timeouts", 0)) if last_plant else None,
+                   error_diagnostics=errors, scenario=run.metadata.get("scenario"),
+                   controller=run.metadata.get("controller"), bag=str(run.path))
+    return metrics
+
+
+def plot(run: BagRun, steps: dict, out_dir: Path) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    files = []
+    t = steps["t"]
+
+    def save(fig, name):
+        path = out_dir / name
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+
+    if run.path_xy is not None or "x" in steps:
+        fig, ax = plt.subplots(figsize=(7, 5))
+        if run.path_xy is not None:
+            ax.plot(run.path_xy[:, 0], run.path_xy[:, 1], "k--", lw=1, label="reference path")
+        if "x" in steps:
+            ax.plot(steps["x"], steps["y"], "C0", lw=1.2, label="vehicle (true CG)")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.axis("equal")
+        ax.legend()
+        ax.set_title("Trajectory")
+        save(fig, "trajectory.png")
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    axes[0].plot(t, steps["lateral"], "C0")
+    axes[0].set_ylabel("lateral error d [m]")
+    axes[1].plot(t, np.degrees(steps["heading_error"]), "C1")
+    axes[1].set_ylabel("heading error [deg]")
+    axes[1].set_xlabel("t [s]")
+    axes[0].set_title(f"Tracking errors ({steps['error_source']})")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    save(fig, "errors.png")
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(t, np.degrees(steps["wheel_cmd"]), lw=0.8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("wheel angle command [deg]")
+    ax.set_title("Wheel steering commands")
+    ax.grid(True, alpha=0.3)
+    save(fig, "wheel_angles.png")
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
+    axes[0].plot(t, steps["solve_time_s"] * 1e3, "C2", lw=0.8)
+    axes[0].set_ylabel("solve time [ms]")
+    axes[1].plot(t, steps["iterations"], "C3", lw=0.8)
+    axes[1].set_ylabel("iterations")
+    axes[1].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    save(fig, "solver.png")
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(t, steps["v"], "C0", label="speed")
+    if "v_cmd" in steps:
+        ax.plot(t, steps["v_cmd"], "C1--", label="set-point")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("v [m/s]")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    save(fig, "speed.png")
+    return files
+
+
+def report(bag: str | Path, out_dir: str | Path | None = None, scenario: str | None = None,
+           speed: float | None = None, duration: float | None = None, plots: bool = True) -> dict:
+    """Write metrics.json (and PNG plots) for `bag` into out_dir (default: <bag>/../report)."""
+    run = read_run(bag)
+    scen = _scenario_from(run, scenario, speed)
+    if duration is None and run.metadata.get("duration"):
+        duration = float(run.metadata["duration"]) or None
+    steps = step_table(run, scen, duration)
+    metrics = bag_metrics(run, steps)
+    out = Path(out_dir) if out_dir else Path(bag).resolve().parent / "report"
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    if plots:
+        metrics["plots"] = [p.name for p in plot(run, steps, out)]
+    return metrics
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="awoisv-report", description=__doc__.splitlines()[0])
+    ap.add_argument("bag", help="rosbag2 directory written by the recorder")
+    ap.add_argument("--out", help="output directory (default: <bag>/../report)")
+    ap.add_argument("--scenario", help="scenario name/file (default: from the bag metadata)")
+    ap.add_argument("--speed", type=float, help="scenario speed override (default: from the bag metadata)")
+    ap.add_argument("--duration", type=float, help="only the first DURATION s (default: from the bag metadata)")
+    ap.add_argument("--no-plots", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        metrics = report(args.bag, args.out, args.scenario, args.speed, args.duration, not args.no_plots)
+    except ValueError as exc:
+        print(f"awoisv-report: {exc}", file=sys.stderr)
+        return 2
+    keys = ("lateral_error_median_m", "lateral_error_max_m", "heading_error_median_deg",
+            "heading_error_max_deg", "solve_time_median_ms", "solver_failures", "samples")
+    print(json.dumps({k: metrics[k] for k in keys}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""One-command HIL run (awoisv-hil): process manager, traffic isolation, run monitor."""

@@ -1,0 +1,173 @@
+"""Launch-less process manager for the HIL run, and clean-up of Fast DDS shared-memory files.
+
+Each node runs in its own session (a terminal Ctrl-C reaches only the runner, which stops the
+nodes in order) with PR_SET_PDEATHSIG = SIGTERM, so a runner that dies takes its nodes with it
+(no orphans). `stop` sends SIGINT, then SIGTERM, then SIGKILL, each after a grace period.
+Fast DDS leaves /dev/shm/fastrtps_* segments behind when a process is killed: `ShmTracker`
+records the segments our processes map while they run and, after they exited, removes those
+(and their lock companions) that no live process still uses.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+SHM_DIR = Path("/dev/shm")
+_PR_SET_PDEATHSIG = 1
+_LIBC = ctypes.CDLL(None, use_errno=True)
+
+
+def _child_setup(niceness: int = 0) -> None:
+    _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    if niceness:
+        try:
+            os.nice(niceness)
+        except OSError:  # raising the priority needs CAP_SYS_NICE: run at the normal priority
+            pass
+
+
+@dataclass
+class Managed:
+    name: str
+    argv: list
+    log: Path
+    popen: subprocess.Popen
+    expected_exit: bool = False
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+
+@dataclass
+class ProcessGroup:
+    """Start, watch and stop the HIL processes."""
+
+    env: dict
+    log_dir: Path
+    niceness: int = 0          # nice increment of the children (< 0 needs CAP_SYS_NICE)
+    procs: dict = field(default_factory=dict)
+
+    def start(self, name: str, argv: list) -> Managed:
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        log = self.log_dir / f"{name}.log"
+        with open(log, "wb") as fh:
+            popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     env=self.env, start_new_session=True,
+                                     preexec_fn=lambda: _child_setup(self.niceness))
+        proc = Managed(name, list(argv), log, popen)
+        self.procs[name] = proc
+        return proc
+
+    def exited(self) -> dict:
+        """name -> return code of every process that has exited."""
+        return {n: p.popen.returncode for n, p in self.procs.items() if p.popen.poll() is not None}
+
+    def pids(self) -> list[int]:
+        return [p.pid for p in self.procs.values() if p.popen.poll() is None]
+
+    def cpu_seconds(self) -> dict:
+        """name -> user + system CPU time (s) of each running process."""
+        tick = os.sysconf("SC_CLK_TCK")
+        out = {}
+        for name, proc in self.procs.items():
+            try:
+                fields = Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            out[name] = (int(fields[11]) + int(fields[12])) / tick
+        return out
+
+    def stop(self, order, grace: float = 5.0) -> dict:
+        """Stop the named processes one after the other (SIGINT, SIGTERM, SIGKILL); return codes."""
+        codes = {}
+        for name in order:
+            proc = self.procs.get(name)
+            if proc is None:
+                continue
+            proc.expected_exit = True
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+                if proc.popen.poll() is not None:
+                    break
+                try:
+                    proc.popen.send_signal(sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    proc.popen.wait(timeout=grace)
+                except subprocess.TimeoutExpired:
+                    continue
+            codes[name] = proc.popen.wait()
+        return codes
+
+
+def _mapped_shm(pid: int) -> set[str]:
+    names = set()
+    try:
+        with open(f"/proc/{pid}/maps") as fh:
+            for line in fh:
+                i = line.find(str(SHM_DIR) + "/")
+                if i >= 0:
+                    names.add(Path(line[i:].split()[0]).name)
+    except OSError:
+        pass
+    try:
+        for fd in os.listdir(f"/proc/{pid}/fd"):
+            try:
+                target = os.readlink(f"/proc/{pid}/fd/{fd}")
+            except OSError:
+                continue
+            if target.startswith(str(SHM_DIR) + "/"):
+                names.add(Path(target).name)
+    except OSError:
+        pass
+    return names
+
+
+def _in_use() -> set[str]:
+    used = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            used |= _mapped_shm(int(entry))
+    return used
+
+
+class ShmTracker:
+    """Fast DDS shared-memory files used by our processes (observed while they run)."""
+
+    def __init__(self):
+        self.seen: set[str] = set()
+
+    def observe(self, pids) -> None:
+        for pid in pids:
+            self.seen |= {n for n in _mapped_shm(pid) if "fastrtps" in n or "fast_datasharing" in n}
+
+    @staticmethod
+    def _group(name: str) -> tuple[str, ...]:
+        """A segment and its companions: lock file (_el) and named semaphore (sem.*_mutex)."""
+        base = name[len("sem."):] if name.startswith("sem.") else name
+        base = base.removesuffix("_mutex").removesuffix("_el")
+        return base, base + "_el", "sem." + base + "_mutex"
+
+    def candidates(self) -> set[str]:
+        return {n for seen in self.seen for n in self._group(seen)}
+
+    def cleanup(self) -> list[str]:
+        """Remove our files whose group no live process maps or holds open; return their names."""
+        used = _in_use()
+        removed = []
+        for group in sorted({self._group(n) for n in self.seen}):
+            if used.intersection(group):
+                continue
+            for name in group:
+                try:
+                    (SHM_DIR / name).unlink()
+                    removed.append(name)
+                except FileNotFoundError:
+                    continue
+        return sorted(removed)
+

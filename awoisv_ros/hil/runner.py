@@ -1,0 +1,386 @@
+"""`awoisv-hil`: one-command HIL run: every node its own process, scenario to the end, bag, report.
+
+Sim-time mode (default) runs the plant in lock-step, faster than real time when the loop is;
+`--realtime` runs the 50 Hz wall-clock loop. The runner starts the nodes with config/nodes.yaml,
+config/mpc.yaml and a generated overrides file, waits for path_preprocessor to report
+'finished' (or `--duration` s of scenario time), stops the plant, the tracker and the recorder in
+that order (SIGINT, then SIGTERM, then SIGKILL), removes the shared-memory files its processes
+left, and writes the report (awoisv_ros.bag.report) into the run directory. A process that dies
+during the run is reported on /diagnostics and in hil_summary.json; the others keep their safe
+state (watchdogs, ECU timeout) until the runner stops them. Traffic isolation: hil/isolation.py.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import math
+import os
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from msg_bridge import DEFAULT_UDP_GROUP
+
+from ..nodes.params import MPC_FILE, NODES_FILE
+from . import isolation
+from .processes import ProcessGroup, ShmTracker
+
+TRACKER = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
+START_ORDER = ("recorder", *TRACKER, "plant_simulator")
+MODES = ("auto", "netns", "inprocess", "socketcan")
+
+
+@dataclass
+class HilOptions:
+    """One HIL run. duration: scenario seconds (None: the scenario's stop rule); can: auto | netns |
+    inprocess | socketcan (with can_channel, e.g. vcan0); timeout: wall seconds (None: derived)."""
+
+    scenario: str = "case3"
+    controller: str = "ft-ltvmpc"
+    speed: float | None = None
+    duration: float | None = None
+    realtime: bool = False
+    out: str = "results/hil"
+    can: str = "auto"
+    can_channel: str = "vcan0"
+    domain_id: int | None = None
+    report: bool = True
+    compose_tracker: bool = False
+    timeout: float | None = None
+    failure_grace: float = 3.0
+    niceness: int = 0                    # nice increment of the node processes (< 0 needs root)
+    kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
+    node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
+
+
+@dataclass
+class HilResult:
+    run_dir: str
+    bag: str
+    mode: str
+    domain_id: int
+    finished: bool
+    wall_time_s: float
+    sim_time_s: float
+    exit_codes: dict
+    deaths: list
+    errors: list
+    removed_shm: list       # leftover shared-memory files of our processes that the runner removed
+    shm_seen: list          # every shared-memory file our processes mapped
+    plant: dict
+    cpu_s: dict             # CPU seconds per process from the first control period to the stop
+    latency: dict
+    metrics: dict | None
+
+    @property
+    def ok(self) -> bool:
+        return self.finished and not self.deaths and all(c == 0 for c in self.exit_codes.values())
+
+
+def resolve_mode(requested: str) -> str:
+    if requested not in MODES:
+        raise ValueError(f"can: {requested!r}; choose from {', '.join(MODES)}")
+    if requested == "auto":
+        return "netns" if isolation.in_private_netns() else "inprocess"
+    if requested == "netns" and not isolation.in_private_netns():
+        raise ValueError("can=netns: not inside a private network namespace (run via awoisv-hil's "
+                         "re-exec or tools/in_private_netns.sh)")
+    return requested
+
+
+def _groups(mode: str, compose_tracker: bool) -> list[tuple[str, list[str]]]:
+    """(process name, nodes) in start order."""
+    if mode == "inprocess":
+        if compose_tracker:
+            return [("recorder", ["recorder"]), ("tracker_plant", [*TRACKER, "plant_simulator"])]
+        return [("recorder", ["recorder"]), *[(n, [n]) for n in TRACKER[:-1]],
+                ("can_plant", ["can_bridge", "plant_simulator"])]
+    if compose_tracker:
+        return [("recorder", ["recorder"]), ("tracker", list(TRACKER)), ("plant_simulator", ["plant_simulator"])]
+    return [(n, [n]) for n in START_ORDER]
+
+
+def _can(mode: str, opts: HilOptions) -> tuple[str, str]:
+    if mode == "netns":
+        return "udp_multicast", DEFAULT_UDP_GROUP
+    if mode == "socketcan":
+        return "socketcan", opts.can_channel
+    return "virtual", f"awoisv_hil_{os.getpid()}"
+
+
+def overrides(opts: HilOptions, mode: str, run_dir: Path) -> dict:
+    sim = not opts.realtime
+    iface, channel = _can(mode, opts)
+    meta = [f"scenario={opts.scenario}", f"controller={opts.controller}", f"speed={opts.speed or 0.0}",
+            f"duration={opts.duration or 0.0}", f"time_mode={'realtime' if opts.realtime else 'sim'}",
+            f"can={iface}", f"isolation={mode}"]
+    params = {
+        "path_preprocessor": {"use_sim_time": sim, "scenario": opts.scenario, "speed": float(opts.speed or 0.0),
+                              "duration": float(opts.duration or 0.0)},
+        "mpc_solver": {"use_sim_time": sim, "controller": opts.controller},
+        "wheel_angles": {"use_sim_time": sim},
+        "can_bridge": {"use_sim_time": sim, "can_interface": iface, "can_channel": channel,
+                       "stats_file": str(run_dir / "can_bridge_stats.json")},
+        "plant_simulator": {"use_sim_time": False, "scenario": opts.scenario, "speed": float(opts.speed or 0.0),
+                            "time_mode": "realtime" if opts.realtime else "sim", "can_interface": iface,
+                            "can_channel": channel, "min_odom_subscribers": 3,
+                            "min_clock_subscribers": 5 if sim else 0,
+                            "stats_file": str(run_dir / "plant_stats.json")},
+        "recorder": {"use_sim_time": sim, "bag_path": str(run_dir / "bag"), "metadata": meta},
+    }
+    for node, extra in opts.node_params.items():
+        params[node].update(extra)
+    return {node: {"ros__parameters": values} for node, values in params.items()}
+
+
+def _argv(nodes: list[str], params_files: list[Path]) -> list[str]:
+    head = [sys.executable, "-m", f"awoisv_ros.nodes.{nodes[0]}"] if len(nodes) == 1 else \
+        [sys.executable, "-m", "awoisv_ros.nodes.compose", *nodes]
+    tail = ["--ros-args"]
+    for f in params_files:
+        tail += ["--params-file", str(f)]
+    return head + tail
+
+
+class _Monitor:
+    """rclpy side of the runner: /diagnostics (finish, errors), /clock, death reports."""
+
+    def __init__(self, domain_id: int):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+
+        from ..nodes import qos
+        from ..nodes.diagnostics import ERROR, array_msg, level_of, status_msg
+
+        self._rclpy, self._array, self._status, self._error = rclpy, array_msg, status_msg, ERROR
+        from rclpy.signals import SignalHandlerOptions
+
+        self.context = rclpy.Context()
+        rclpy.init(args=[], context=self.context, domain_id=domain_id,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node("hil_runner", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.finished = False
+        self.sim_time = 0.0
+        self.odom_seen = False
+        self.first_odom_wall: float | None = None
+        self.errors: dict[str, str] = {}
+
+        def on_diag(msg):
+            for st in msg.status:
+                if st.name.startswith("path_preprocessor") and st.message == "finished":
+                    self.finished = True
+                if level_of(st) == ERROR and not st.name.startswith("hil_runner"):
+                    self.errors.setdefault(st.name, st.message)
+
+        def on_clock(msg):
+            self.sim_time = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+        self.node.create_subscription(qos.TOPICS[qos.DIAGNOSTICS].msg_class, qos.DIAGNOSTICS, on_diag,
+                                      qos.RELIABLE)
+        def on_odom(msg):
+            if not self.odom_seen:
+                self.odom_seen, self.first_odom_wall = True, time.monotonic()
+
+        self.node.create_subscription(Clock, qos.CLOCK, on_clock, qos.RELIABLE)
+        self.node.create_subscription(qos.TOPICS[qos.ODOM].msg_class, qos.ODOM, on_odom, qos.HIGH_RATE)
+        self.pub = self.node.create_publisher(qos.TOPICS[qos.DIAGNOSTICS].msg_class, qos.DIAGNOSTICS, qos.RELIABLE)
+
+    def spin(self, seconds: float) -> None:
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def report_death(self, name: str, code: int) -> None:
+        stamp = self.node.get_clock().now().to_msg()
+        self.pub.publish(self._array(stamp, [self._status("hil_runner: processes", self._error,
+                                                          f"process {name} exited with code {code}",
+                                                          {"process": name, "exit_code": code})]))
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self._rclpy.try_shutdown(context=self.context)
+
+
+def _latency(stats_file: Path) -> dict:
+    if not stats_file.is_file():
+        return {}
+    data = json.loads(stats_file.read_text())
+    lat = np.asarray(data.get("latency_ms", []), dtype=float)
+    out = {k: data[k] for k in ("cycles", "safe_stop_cycles", "send_errors") if k in data}
+    if lat.size:
+        out.update(samples=int(lat.size), median_ms=float(np.median(lat)), p99_ms=float(np.percentile(lat, 99)),
+                   max_ms=float(lat.max()))
+    return out
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def run_hil(opts: HilOptions, log=print) -> HilResult:
+    """Run one HIL scenario (see module doc); returns what happened (never raises on node faults)."""
+    from ..frenet import load_scenario
+
+    mode = resolve_mode(opts.can)
+    scenario = load_scenario(opts.scenario, speed=opts.speed)
+    sim_end = opts.duration or scenario.max_time
+    timeout = opts.timeout or (sim_end + 60.0 if opts.realtime else 60.0 + 5.0 * sim_end)
+    domain = opts.domain_id if opts.domain_id is not None else 1 + os.getpid() % 100
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    run_dir = Path(opts.out).resolve() / f"{Path(opts.scenario).stem}_{opts.controller}_{stamp}_{os.getpid()}"
+    run_dir.mkdir(parents=True)
+    over = run_dir / "overrides.yaml"
+    over.write_text(yaml.safe_dump(overrides(opts, mode, run_dir), sort_keys=False))
+    env = isolation.ros_env(domain)
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)
+    procs = ProcessGroup(env, run_dir / "logs", opts.niceness)
+    shm = ShmTracker()
+    groups = _groups(mode, opts.compose_tracker)
+    log(f"awoisv-hil: {opts.scenario} / {opts.controller}, {'real time' if opts.realtime else 'sim time'}, "
+        f"isolation {mode}, ROS_DOMAIN_ID {domain}, run dir {run_dir}")
+    for name, nodes in groups:
+        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]))
+    monitor = _Monitor(domain)
+    plant_proc = next(name for name, nodes in groups if "plant_simulator" in nodes)
+    deaths, killed, interrupted = [], False, False
+    monitor_errors, sim_time = {}, 0.0
+    t0 = time.monotonic()
+    t_fail = None
+    cpu_start = None
+    previous_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        while True:
+            monitor.spin(0.1)
+            shm.observe(procs.pids())
+            elapsed = time.monotonic() - t0
+            if opts.realtime:  # scenario time runs from the plant's first state on
+                sim_time = time.monotonic() - monitor.first_odom_wall if monitor.odom_seen else 0.0
+            else:
+                sim_time = monitor.sim_time
+            if cpu_start is None and monitor.odom_seen:
+                cpu_start = procs.cpu_seconds()
+            if opts.kill and not killed and sim_time >= opts.kill[1]:
+                target = next(name for name, nodes in groups if opts.kill[0] in nodes)
+                log(f"awoisv-hil: killing {target} at t = {sim_time:.2f} s (requested)")
+                procs.procs[target].popen.kill()
+                killed = True
+            for name, code in procs.exited().items():
+                if name not in [d["process"] for d in deaths]:
+                    deaths.append({"process": name, "exit_code": code, "t": round(sim_time, 3)})
+                    monitor.report_death(name, code)
+                    log(f"awoisv-hil: ERROR process {name} exited with code {code}; the others keep "
+                        f"their safe state")
+                    t_fail = t_fail or time.monotonic()
+            if monitor.finished:
+                break
+            if plant_proc in [d["process"] for d in deaths]:
+                break
+            if t_fail is not None and time.monotonic() - t_fail > opts.failure_grace:
+                break
+            if opts.duration and sim_time >= opts.duration + 1.0:
+                break
+            if elapsed > timeout:
+                log(f"awoisv-hil: wall timeout {timeout:.0f} s")
+                break
+        for _ in range(3):
+            monitor.spin(0.05)
+        monitor_errors = dict(monitor.errors)   # what the nodes reported while the run was on
+    except KeyboardInterrupt:
+        interrupted = True
+        monitor_errors = dict(monitor.errors)
+        log("awoisv-hil: interrupted, stopping the nodes")
+    finally:
+        signal.signal(signal.SIGTERM, previous_term)
+        stop_order = [plant_proc] + [n for n, _ in groups if n not in (plant_proc, "recorder")] + ["recorder"]
+        shm.observe(procs.pids())
+        cpu_end = procs.cpu_seconds()
+        cpu = {n: round(cpu_end[n] - (cpu_start or {}).get(n, 0.0), 3) for n in cpu_end}
+        codes = procs.stop(stop_order)
+        finished = monitor.finished
+        sim_time = monitor.sim_time if not opts.realtime else sim_time
+        shm.observe([os.getpid()])
+        monitor.close()
+        removed = shm.cleanup()
+    wall = time.monotonic() - t0
+    for d in deaths:
+        codes.pop(d["process"], None)
+    plant = json.loads((run_dir / "plant_stats.json").read_text()) if (run_dir / "plant_stats.json").is_file() else {}
+    result = HilResult(str(run_dir), str(run_dir / "bag"), mode, domain, finished, wall,
+                       plant.get("sim_time_s", sim_time), codes, deaths,
+                       [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
+                       + (["interrupted"] if interrupted else []),
+                       removed, sorted(shm.candidates()), plant, cpu,
+                       _latency(run_dir / "can_bridge_stats.json"), None)
+    if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
+        from ..bag.report import report
+
+        try:
+            result.metrics = report(run_dir / "bag", run_dir / "report")
+        except ValueError as exc:
+            result.errors.append(f"report: {exc}")
+    (run_dir / "hil_summary.json").write_text(json.dumps(asdict(result), indent=2, default=str))
+    return result
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    ap = argparse.ArgumentParser(prog="awoisv-hil", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="case3", help="scenario name or YAML file (default case3)")
+    ap.add_argument("--controller", default="ft-ltvmpc", help="ltvmpc | t-ltvmpc | ft-ltvmpc | nmpc | cmpc")
+    ap.add_argument("--speed", type=float, help="peak speed override, m/s")
+    ap.add_argument("--duration", type=float, help="stop after this much scenario time, s")
+    ap.add_argument("--realtime", action="store_true", help="real-time 50 Hz instead of lock-step sim time")
+    ap.add_argument("--out", default="results/hil", help="parent of the run directory")
+    ap.add_argument("--can", default="auto", choices=MODES,
+                    help="auto: private network namespace if possible (udp_multicast CAN between processes), "
+                         "else can_bridge+plant in one process on the virtual bus; socketcan: --can-channel")
+    ap.add_argument("--can-channel", default="vcan0", help="socketcan device for --can socketcan")
+    ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default 1 + pid %% 100)")
+    ap.add_argument("--compose-tracker", action="store_true",
+                    help="run path_preprocessor, mpc_solver, wheel_angles, can_bridge in one process")
+    ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
+    ap.add_argument("--no-report", action="store_true")
+    args = ap.parse_args(argv)
+    if args.can == "auto" and not isolation.in_private_netns() and isolation.unshare_flags() is not None:
+        isolation.reexec_in_netns([sys.executable, "-m", "awoisv_ros.hil.runner", *argv])
+    opts = HilOptions(scenario=args.scenario, controller=args.controller, speed=args.speed, duration=args.duration,
+                      realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
+                      domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
+                      timeout=args.timeout)
+    try:
+        result = run_hil(opts)
+    except ValueError as exc:
+        print(f"awoisv-hil: {exc}", file=sys.stderr)
+        return 2
+    print(f"awoisv-hil: {'finished' if result.finished else 'NOT finished'} after {result.wall_time_s:.1f} s wall, "
+          f"{result.sim_time_s:.1f} s scenario time; plant: missed periods {result.plant.get('missed_periods')}, "
+          f"real-time factor {result.plant.get('real_time_factor', math.nan):.2f}")
+    if result.latency.get("samples"):
+        lat = result.latency
+        print(f"awoisv-hil: odometry -> CAN latency median {lat['median_ms']:.2f} ms, p99 {lat['p99_ms']:.2f} ms, "
+              f"max {lat['max_ms']:.2f} ms")
+    for d in result.deaths:
+        print(f"awoisv-hil: process {d['process']} died (exit code {d['exit_code']}) at t = {d['t']} s")
+    for e in result.errors:
+        print(f"awoisv-hil: error diagnostic: {e}")
+    if result.metrics:
+        m = result.metrics
+        print(f"awoisv-hil: lateral error median {m['lateral_error_median_m']:.3f} m (max "
+              f"{m['lateral_error_max_m']:.3f}), heading error median {m['heading_error_median_deg']:.2f} deg (max "
+              f"{m['heading_error_max_deg']:.2f}), solve time median {m['solve_time_median_ms']:.2f} ms; "
+              f"report in {Path(result.run_dir) / 'report'}")
+    print(f"awoisv-hil: removed {len(result.removed_shm)} leftover shared-memory files; bag {result.bag}")
+    return 0 if result.ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

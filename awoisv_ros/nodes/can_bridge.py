@@ -1,0 +1,169 @@
+"""can_bridge: wheel-angle and speed commands -> CAN frames (msg_bridge DBC) on a python-can bus.
+
+Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd) with the
+latest speed command; a speed command older than the watchdog window, or no wheel command for
+`watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
+diagnostic) until commands return. ECU heartbeats (EcuStatus) read back from the bus are
+reported on /diagnostics. In real-time mode the bridge records the latency from the command's
+stamp (the odometry stamp it was computed from) to the end of the DriveCmd send.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+from rclpy.node import Node
+
+from msg_bridge import TRACKER_TX_IDS, EcuStatus, FrameError, SteeringCommandSender, decode_frame, open_bus
+from msg_bridge.bus import SUPPORTED_INTERFACES
+
+from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from . import conversions as cv
+from . import qos
+from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
+from .params import Param, config_path, declare, one_of, positive
+from .runtime import main_for
+from .watchdog import DropCounter, FreshnessWatchdog
+
+PARAMS = (
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
+    Param("can_interface", "virtual", "-", "python-can interface: virtual | socketcan | udp_multicast",
+          one_of(*SUPPORTED_INTERFACES), " | ".join(SUPPORTED_INTERFACES)),
+    Param("can_channel", "awoisv", "-", "bus channel: virtual name, socketcan device (vcan0) or IPv4 group"),
+    Param("can_bitrate", 500000, "bit/s", "nominal bit rate", positive, "> 0"),
+    Param("control_period", 0.02, "s", "command period (watchdog time base)", positive, "> 0"),
+    Param("watchdog_periods", 3, "periods", "commands older than this -> SafeStopReq + ERROR", positive, "> 0"),
+    Param("safe_deceleration", 2.0, "m/s^2", "AccelLimit sent with a bridge-initiated safe stop",
+          positive, "> 0"),
+    Param("send_timeout", 0.01, "s", "bound on each bus.send", positive, "> 0"),
+    Param("stats_file", "", "-", "write latency samples (JSON) here at shutdown ('' = off)"),
+    Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+)
+
+
+class CanBridgeNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("can_bridge", **kwargs)
+        self.p = p = declare(self, PARAMS)
+        vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        self.names = cv.wheel_joint_names(vehicle.n_axles)
+        self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+        self.sender = SteeringCommandSender(self.bus, vehicle.n_axles, max_steer_rad=vehicle.steer_max,
+                                            send_timeout_s=p["send_timeout"])
+        self.timeout_ns = int(p["watchdog_periods"] * p["control_period"] * 1e9)
+        self.sim_time = self.get_parameter("use_sim_time").value
+        self.speed = None           # (stamp_ns, SpeedCommand)
+        self.last_angles: np.ndarray | None = None
+        self.cycles = self.safe_cycles = self.send_errors = 0
+        self.latency_ns: list[tuple[int, int]] = []   # (command stamp, stamp -> sent) in ns
+        self.ecu: EcuStatus | None = None
+        self.ecu_frames = 0
+        self.drops = DropCounter()
+        self._last_drop = ""
+        self.watchdog = FreshnessWatchdog(("wheel_cmd",), p["control_period"], p["watchdog_periods"])
+        self.diag = DiagnosticReporter(self, "can", p["diagnostics_period"])
+        qos.subscription(self, qos.WHEEL_CMD, self._on_wheels)
+        qos.subscription(self, qos.SPEED_CMD, self._on_speed)
+        self.create_timer(p["control_period"], self._tick)
+        self.get_logger().info(f"CAN {p['can_interface']}:{p['can_channel']}")
+
+    def _drop(self, reason: str, detail: str) -> None:
+        if self.drops.drop(reason):
+            self.get_logger().warning(f"dropped message ({reason}, {self.drops.counts[reason]} so far): {detail}")
+        self._last_drop = reason
+
+    def _on_speed(self, msg) -> None:
+        try:
+            self.speed = (cv.ns_from_stamp(msg.header.stamp), cv.speed_from_msg(msg))
+        except cv.MalformedMessage as exc:
+            self._drop("malformed speed_cmd", str(exc))
+
+    def _send(self, angles, speed: float, accel: float, safe_stop: bool) -> bool:
+        try:
+            self.sender.send(angles, speed, accel, drive_enable=True, safe_stop=safe_stop)
+        except ValueError as exc:
+            self._drop("command not encodable", str(exc))
+            return False
+        except can.CanError as exc:
+            self.send_errors += 1
+            self._last_drop = "CAN send error"
+            self.get_logger().error(f"CAN send failed: {exc}")
+            return False
+        self.cycles += 1
+        self.safe_cycles += int(safe_stop)
+        self.last_angles = np.asarray(angles, dtype=float)
+        return True
+
+    def _on_wheels(self, msg) -> None:
+        try:
+            angles = cv.joint_positions(msg, self.names)[0]
+        except cv.MalformedMessage as exc:
+            self._drop("malformed wheel_cmd", str(exc))
+            return
+        stamp_ns = cv.ns_from_stamp(msg.header.stamp)
+        if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
+            cmd = self.speed[1]
+            sent = self._send(angles, cmd.speed, cmd.accel_limit, cmd.safe_stop)
+        else:
+            self._last_drop = "speed_cmd missing or stale"
+            sent = self._send(angles, 0.0, self.p["safe_deceleration"], True)
+        if sent and not self.sim_time:
+            self.latency_ns.append((stamp_ns, time.time_ns() - stamp_ns))
+        self.watchdog.feed("wheel_cmd", stamp_ns * 1e-9)
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _read_bus(self) -> None:
+        while True:
+            msg = self.bus.recv(timeout=0.0)
+            if msg is None:
+                return
+            if not msg.is_extended_id and msg.arbitration_id in TRACKER_TX_IDS:
+                continue  # our own frames (udp_multicast echoes them)
+            try:
+                frame = decode_frame(msg)
+            except FrameError as exc:
+                self._drop("bad ECU frame", str(exc))
+                continue
+            self.ecu_frames += 1
+            if isinstance(frame, EcuStatus):
+                self.ecu = frame
+
+    def _tick(self) -> None:
+        self._read_bus()
+        stale = self.watchdog.check(self._now())
+        if stale and self.last_angles is not None:
+            self._send(self.last_angles, 0.0, self.p["safe_deceleration"], True)
+        counts = dict(cycles=self.cycles, safe_stop_cycles=self.safe_cycles, send_errors=self.send_errors,
+                      dropped=self.drops.total, stale_trips=self.watchdog.trips, ecu_frames=self.ecu_frames)
+        if self.ecu is not None:
+            e = self.ecu
+            counts.update(ecu_state=e.state.name, ecu_rejected_checksum=e.rejected_checksum,
+                          ecu_rejected_counter=e.rejected_counter, ecu_rejected_malformed=e.rejected_malformed,
+                          ecu_rejected_unknown=e.rejected_unknown, ecu_timeouts=e.timeouts)
+        if stale:
+            self.diag.update(ERROR, "wheel_cmd stale: holding angles, SafeStopReq", **counts)
+        elif self._last_drop:
+            self.diag.update(WARN, f"dropped messages: {self._last_drop}", **counts)
+        else:
+            self.diag.update(OK, "sending", **counts)
+        self._last_drop = ""
+
+    def close(self) -> None:
+        if self.p["stats_file"]:
+            Path(self.p["stats_file"]).write_text(json.dumps({
+                "latency_ms": [round(x * 1e-6, 4) for _, x in self.latency_ns],
+                "latency_stamp_ns": [s for s, _ in self.latency_ns], "cycles": self.cycles,
+                "safe_stop_cycles": self.safe_cycles, "send_errors": self.send_errors,
+                "dropped": dict(self.drops.counts)}))
+        self.bus.shutdown()
+
+
+main = main_for("can_bridge")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,269 @@
+"""ROS message <-> core data conversions, with validation.
+
+Every `*_from_msg` raises MalformedMessage (a ValueError naming the field) for NaN/Inf, a wrong
+array size or unknown joint names, so nodes can drop the message and count it. Layouts of the
+standard messages used with a project meaning (docs/ros.md):
+- Frenet state, nav_msgs/Odometry in frame 'frenet': position.x = s (m), position.y = d (m, > 0
+  left), orientation = yaw e_psi (rad); twist (child base_link) = body velocity v (cos beta,
+  sin beta) (m/s) and yaw rate r (rad/s).
+- Reference horizon, trajectory_msgs/JointTrajectory: joint_names = HORIZON_JOINTS, point k holds
+  their values at MPC stage k, time_from_start = k * mpc_period.
+- steer_cmd, geometry_msgs/Vector3Stamped: x = theta_R, y = beta_R (rad), z = 0.
+- speed_cmd, geometry_msgs/Vector3Stamped: x = speed set-point (m/s), y = acceleration limit
+  (m/s^2, > 0), z = 1 for a safe stop (hold wheels, decelerate at y to standstill) else 0.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Quaternion, Vector3Stamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+NS = 1_000_000_000
+HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
+FRENET_FRAME = "frenet"
+
+
+class MalformedMessage(ValueError):
+    """A message that cannot be used (NaN/Inf, wrong size, wrong layout)."""
+
+
+# ---- time ---------------------------------------------------------------------------------------
+def stamp_from_ns(t_ns: int) -> Time:
+    return Time(sec=int(t_ns // NS), nanosec=int(t_ns % NS))
+
+
+def ns_from_stamp(stamp) -> int:
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+def seconds_from_stamp(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+# ---- helpers ------------------------------------------------------------------------------------
+def yaw_quaternion(yaw: float) -> Quaternion:
+    return Quaternion(x=0.0, y=0.0, z=math.sin(0.5 * yaw), w=math.cos(0.5 * yaw))
+
+
+def quaternion_yaw(q) -> float:
+    """Yaw (rad, (-pi, pi]) of a quaternion; the roll and pitch parts are ignored."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _finite(field: str, *values: float) -> None:
+    for v in values:
+        if not math.isfinite(v):
+            raise MalformedMessage(f"{field}: {v} is not finite")
+
+
+def speed_and_sideslip(vx: float, vy: float) -> tuple[float, float]:
+    """Signed speed v (m/s, sign of vx) and sideslip beta (rad, (-pi/2, pi/2]) of a body velocity."""
+    if vx != 0.0:
+        return math.copysign(math.hypot(vx, vy), vx), math.atan(vy / vx)
+    return vy, (math.pi / 2 if vy != 0.0 else 0.0)
+
+
+# ---- odometry -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Pose2D:
+    """Planar pose and body twist: x, y (m), psi (rad), vx, vy (m/s, body), r (rad/s)."""
+
+    x: float
+    y: float
+    psi: float
+    vx: float
+    vy: float
+    r: float
+
+    @property
+    def v(self) -> float:
+        return speed_and_sideslip(self.vx, self.vy)[0]
+
+    @property
+    def beta(self) -> float:
+        return speed_and_sideslip(self.vx, self.vy)[1]
+
+
+def odometry_msg(stamp: Time, frame_id: str, child_frame_id: str, x: float, y: float, yaw: float,
+                 vx: float, vy: float, r: float, pose_var=None, twist_var=None) -> Odometry:
+    """Odometry with planar pose/twist; pose_var/twist_var: variances of (x, y, yaw) and (vx, vy, r)."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.child_frame_id = child_frame_id
+    p = msg.pose.pose
+    p.position.x, p.position.y = float(x), float(y)
+    p.orientation = yaw_quaternion(float(yaw))
+    t = msg.twist.twist
+    t.linear.x, t.linear.y, t.angular.z = float(vx), float(vy), float(r)
+    if pose_var is not None:
+        cov = np.zeros(36)
+        cov[[0, 7, 35]] = pose_var
+        msg.pose.covariance = cov
+    if twist_var is not None:
+        cov = np.zeros(36)
+        cov[[0, 7, 35]] = twist_var
+        msg.twist.covariance = cov
+    return msg
+
+
+def pose_from_odometry(msg: Odometry) -> Pose2D:
+    p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    _finite("odometry pose", p.x, p.y, q.x, q.y, q.z, q.w)
+    _finite("odometry twist", t.linear.x, t.linear.y, t.angular.z)
+    if abs(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w - 1.0) > 1e-3:
+        raise MalformedMessage("odometry orientation: quaternion is not normalised")
+    return Pose2D(p.x, p.y, quaternion_yaw(q), t.linear.x, t.linear.y, t.angular.z)
+
+
+def frenet_msg(stamp: Time, s: float, d: float, e_psi: float, v: float, beta: float, r: float) -> Odometry:
+    return odometry_msg(stamp, FRENET_FRAME, "base_link", s, d, e_psi,
+                        v * math.cos(beta), v * math.sin(beta), r)
+
+
+def frenet_from_msg(msg: Odometry) -> tuple[float, float, float, float, float, float]:
+    """(s, d, e_psi, beta, r, v) of a Frenet-state message (the MeasuredState field order)."""
+    if msg.header.frame_id != FRENET_FRAME:
+        raise MalformedMessage(f"frenet_state header.frame_id: expected {FRENET_FRAME!r}, "
+                               f"got {msg.header.frame_id!r}")
+    pose = pose_from_odometry(msg)
+    v, beta = speed_and_sideslip(pose.vx, pose.vy)
+    return pose.x, pose.y, pose.psi, beta, pose.r, v
+
+
+# ---- reference horizon --------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class HorizonData:
+    """Decoded reference horizon: arrays of the N+1 stages (units as in ReferenceHorizon), dt (s)."""
+
+    s: np.ndarray
+    kappa: np.ndarray
+    e_psi_ref: np.ndarray
+    v_ref: np.ndarray
+    v_cmd: np.ndarray
+    psi_path: np.ndarray
+    dt: float
+
+
+def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd) -> JointTrajectory:
+    """JointTrajectory of a ReferenceHorizon plus the speed set-points v_cmd (m/s) per stage."""
+    msg = JointTrajectory()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.joint_names = list(HORIZON_JOINTS)
+    table = np.column_stack([horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref,
+                             np.broadcast_to(np.asarray(v_cmd, dtype=float), horizon.s.shape),
+                             horizon.psi_path])
+    dt_ns = round(horizon.dt * NS)
+    points = []
+    for k, row in enumerate(table):
+        point = JointTrajectoryPoint()
+        point.positions = row
+        t_ns = k * dt_ns
+        point.time_from_start = Duration(sec=t_ns // NS, nanosec=t_ns % NS)
+        points.append(point)
+    msg.points = points
+    return msg
+
+
+def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
+    if tuple(msg.joint_names) != HORIZON_JOINTS:
+        raise MalformedMessage(f"reference_horizon joint_names: expected {list(HORIZON_JOINTS)}, "
+                               f"got {list(msg.joint_names)}")
+    if len(msg.points) < 2:
+        raise MalformedMessage("reference_horizon points: need at least 2 stages")
+    try:
+        table = np.array([p.positions for p in msg.points], dtype=float)
+    except ValueError:
+        raise MalformedMessage("reference_horizon points: positions of unequal length") from None
+    if table.shape[1:] != (len(HORIZON_JOINTS),):
+        raise MalformedMessage(f"reference_horizon positions: need {len(HORIZON_JOINTS)} values per point")
+    if not np.all(np.isfinite(table)):
+        raise MalformedMessage("reference_horizon positions: NaN/Inf")
+    times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in msg.points])
+    steps = np.diff(times)
+    if steps[0] <= 0.0 or np.any(np.abs(steps - steps[0]) > 1e-6):
+        raise MalformedMessage("reference_horizon time_from_start: stages must be equally spaced")
+    return HorizonData(*table.T.copy(), dt=float(steps[0]))
+
+
+# ---- commands -----------------------------------------------------------------------------------
+def vector3_msg(stamp: Time, x: float, y: float, z: float = 0.0, frame_id: str = "base_link") -> Vector3Stamped:
+    msg = Vector3Stamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.vector.x, msg.vector.y, msg.vector.z = float(x), float(y), float(z)
+    return msg
+
+
+def steer_from_msg(msg: Vector3Stamped, limit: float = math.pi / 2) -> tuple[float, float]:
+    """(theta_R, beta_R) in rad; both must lie in (-limit, limit)."""
+    theta, beta = msg.vector.x, msg.vector.y
+    _finite("steer_cmd", theta, beta)
+    if abs(theta) >= limit or abs(beta) >= limit:
+        raise MalformedMessage(f"steer_cmd: theta_R = {theta:.4f}, beta_R = {beta:.4f} rad outside "
+                               f"(-{limit:.4f}, {limit:.4f})")
+    return theta, beta
+
+
+@dataclass(frozen=True)
+class SpeedCommand:
+    """Decoded speed_cmd: set-point (m/s), acceleration limit (m/s^2), safe-stop request."""
+
+    speed: float
+    accel_limit: float
+    safe_stop: bool
+
+
+def speed_from_msg(msg: Vector3Stamped) -> SpeedCommand:
+    v, a, flag = msg.vector.x, msg.vector.y, msg.vector.z
+    _finite("speed_cmd", v, a, flag)
+    if a <= 0.0:
+        raise MalformedMessage(f"speed_cmd y (acceleration limit): must be > 0, got {a}")
+    if flag not in (0.0, 1.0):
+        raise MalformedMessage(f"speed_cmd z (safe stop): must be 0 or 1, got {flag}")
+    return SpeedCommand(v, a, flag == 1.0)
+
+
+# ---- wheels -------------------------------------------------------------------------------------
+def wheel_joint_names(n_axles: int) -> list[str]:
+    """Steering joint names in the project's wheel order (axle 1 left, axle 1 right, ...)."""
+    return [f"axle{i}_{side}_steer" for i in range(1, n_axles + 1) for side in ("left", "right")]
+
+
+def joint_state_msg(stamp: Time, names, position, velocity=None) -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = np.asarray(position, dtype=float)
+    if velocity is not None:
+        msg.velocity = np.asarray(velocity, dtype=float)
+    return msg
+
+
+def joint_positions(msg: JointState, names) -> tuple[np.ndarray, np.ndarray | None]:
+    """(positions, velocities or None) of `names` in that order; all joints must be present."""
+    index = {n: i for i, n in enumerate(msg.name)}
+    missing = [n for n in names if n not in index]
+    if missing:
+        raise MalformedMessage(f"joint_state name: missing joints {missing}")
+    if len(msg.position) != len(msg.name):
+        raise MalformedMessage(f"joint_state position: {len(msg.position)} values for {len(msg.name)} names")
+    order = [index[n] for n in names]
+    pos = np.asarray(msg.position, dtype=float)[order]
+    if not np.all(np.isfinite(pos)):
+        raise MalformedMessage("joint_state position: NaN/Inf")
+    vel = None
+    if len(msg.velocity):
+        if len(msg.velocity) != len(msg.name):
+            raise MalformedMessage(f"joint_state velocity: {len(msg.velocity)} values for {len(msg.name)} names")
+        vel = np.asarray(msg.velocity, dtype=float)[order]
+        if not np.all(np.isfinite(vel)):
+            raise MalformedMessage("joint_state velocity: NaN/Inf")
+    return pos, vel

@@ -1,0 +1,200 @@
+"""mpc_solver: the selected path-tracking controller, one step per Frenet state (50 Hz).
+
+A step runs when the Frenet state and the reference horizon with the same stamp have both
+arrived; the outputs carry that stamp. Publishes the theta_R-beta_R command, the speed command
+(set-point from the reference, or a safe stop) and a per-cycle solver status on
+/awoisv/mpc_status in the pattern of Autoware's MPC solve checker. A watchdog on the node clock
+turns inputs older than `watchdog_periods` periods into a safe stop (held theta_R-beta_R,
+deceleration at `safe_deceleration`) with an ERROR diagnostic until fresh inputs return.
+"""
+from __future__ import annotations
+
+from dataclasses import fields
+
+from rclpy.node import Node
+
+from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
+from ..control.config import CONTROLLER_NAMES
+from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from . import conversions as cv
+from . import qos
+from .diagnostics import ERROR, OK, WARN, DiagnosticReporter, array_msg, status_msg
+from .params import MPC_FILE, Param, config_path, declare, one_of, positive
+from .runtime import main_for
+from .watchdog import DropCounter, FreshnessWatchdog
+
+# Units of the controller parameters; their descriptions are the comments of config/mpc.yaml
+# (the file the ROS-free core reads too) and their defaults come from MpcConfig.
+CONTROLLER_UNITS = {
+    "controller": "-", "control_period": "s", "mpc_period": "s", "horizon": "stages",
+    "q_diag": "1/m^2, 1/rad^2", "r_diag": "1/rad^2", "pf_diag": "1/m^2, 1/rad^2", "input_reference": "-",
+    "beta_band": "rad", "r_max": "rad/s", "steer_rate_max": "rad/s", "input_limit": "rad", "losm_margin": "m",
+    "terminal_d": "m", "terminal_e_psi": "rad", "slack_quadratic": "-", "slack_linear": "-",
+    "osqp_eps_abs": "-", "osqp_eps_rel": "-", "osqp_max_iter": "iterations", "accept_residual": "-",
+    "osqp_time_limit": "s", "feedback_gain": "-", "k_e": "rad/m, rad/rad, rad s/rad", "tube_nominal": "-",
+    "noise_bound": "m, rad, rad/s", "tube_reset_factor": "-", "max_tightening": "-",
+    "kalman_process_var": "m^2, rad^2, rad^2/s^2", "kalman_measurement_var": "m^2, rad^2, rad^2/s^2",
+    "hysteresis": "m, rad, rad/s", "max_abs_d": "m", "max_abs_r": "rad/s", "max_abs_speed": "m/s",
+    "safe_deceleration": "m/s^2", "max_fallback_steps": "steps",
+}
+
+
+def _yaml_comments(path=MPC_FILE) -> dict:
+    out = {}
+    for line in path.read_text().splitlines():
+        key, sep, rest = line.strip().partition(":")
+        if sep and "#" in rest and not key.startswith("#"):
+            out[key] = rest.split("#", 1)[1].strip()
+    return out
+
+
+def controller_params() -> tuple[Param, ...]:
+    defaults, comments = MpcConfig(), _yaml_comments()
+    out = []
+    for f in fields(MpcConfig):
+        if f.name == "extra":
+            continue
+        check, rule = (one_of(*CONTROLLER_NAMES), "a controller name") if f.name == "controller" else (None, "")
+        out.append(Param(f.name, getattr(defaults, f.name), CONTROLLER_UNITS.get(f.name, "see config/mpc.yaml"),
+                         comments.get(f.name, "controller parameter, see config/mpc.yaml"), check, rule))
+    return tuple(out)
+
+
+NODE_PARAMS = (
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
+    Param("watchdog_periods", 3, "periods", "inputs older than this -> safe stop + ERROR", positive, "> 0"),
+    Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
+    Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+)
+PARAMS = NODE_PARAMS + controller_params()
+
+_LEVELS = {SolveStatus.SOLVED: OK, SolveStatus.SOLVED_INACCURATE: WARN, SolveStatus.SHIFTED_PREVIOUS: WARN,
+           SolveStatus.REJECTED_INPUT: ERROR, SolveStatus.SAFE_STOP: ERROR}
+STATE_NAMES = ("s", "d", "e_psi", "beta", "r")
+
+
+class MpcSolverNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("mpc_solver", **kwargs)
+        values = declare(self, PARAMS)
+        self.p = {p.name: values[p.name] for p in NODE_PARAMS}
+        self.cfg = MpcConfig.from_dict({p.name: values[p.name] for p in controller_params()})
+        self.vehicle = VehicleParams.from_yaml(config_path(self.p["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        self.controller = make_controller(self.cfg.controller, self.vehicle, self.cfg)
+        self.get_logger().info(f"controller {self.cfg.controller}, N = {self.cfg.horizon}, "
+                               f"T_mpc = {self.cfg.mpc_period} s (parameters: {MPC_FILE.name})")
+        self.frenet = None      # (stamp_ns, stamp, state tuple)
+        self.horizon = None     # (stamp_ns, HorizonData)
+        self.last_solved_ns = None
+        self.last_steer = (0.0, 0.0)
+        self.safe_stopping = False
+        self.controller_stop = ""
+        self.steps = 0
+        self.failures = 0
+        self.drops = DropCounter()
+        self._last_drop = ""
+        self.watchdog = FreshnessWatchdog(("frenet_state", "reference_horizon"), self.cfg.control_period,
+                                          self.p["watchdog_periods"])
+        self.diag = DiagnosticReporter(self, "solver", self.p["diagnostics_period"])
+        self.steer_pub = qos.publisher(self, qos.STEER_CMD)
+        self.speed_pub = qos.publisher(self, qos.SPEED_CMD)
+        self.status_pub = qos.publisher(self, qos.MPC_STATUS)
+        qos.subscription(self, qos.FRENET_STATE, self._on_frenet)
+        qos.subscription(self, qos.REFERENCE_HORIZON, self._on_horizon)
+        self.create_timer(self.cfg.control_period, self._check_watchdog)
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _drop(self, reason: str, detail: str) -> None:
+        if self.drops.drop(reason):
+            self.get_logger().warning(f"dropped message ({reason}, {self.drops.counts[reason]} so far): {detail}")
+        self._last_drop = reason
+
+    def _on_frenet(self, msg) -> None:
+        try:
+            state = cv.frenet_from_msg(msg)
+        except cv.MalformedMessage as exc:
+            self._drop("malformed frenet_state", str(exc))
+            return
+        self.frenet = (cv.ns_from_stamp(msg.header.stamp), msg.header.stamp, state)
+        self.watchdog.feed("frenet_state", self.frenet[0] * 1e-9)
+        self._try_step()
+
+    def _on_horizon(self, msg) -> None:
+        try:
+            horizon = cv.horizon_from_msg(msg)
+            if horizon.s.size < self.cfg.horizon + 1:
+                raise cv.MalformedMessage(f"reference_horizon: {horizon.s.size} stages, the controller "
+                                          f"needs {self.cfg.horizon + 1}")
+            if abs(horizon.dt - self.cfg.mpc_period) > 1e-6:
+                raise cv.MalformedMessage(f"reference_horizon: stage spacing {horizon.dt} s, the "
+                                          f"controller uses mpc_period = {self.cfg.mpc_period} s")
+        except cv.MalformedMessage as exc:
+            self._drop("malformed reference_horizon", str(exc))
+            return
+        self.horizon = (cv.ns_from_stamp(msg.header.stamp), horizon)
+        self.watchdog.feed("reference_horizon", self.horizon[0] * 1e-9)
+        self._try_step()
+
+    def _try_step(self) -> None:
+        if self.frenet is None or self.horizon is None:
+            return
+        stamp_ns, stamp, state = self.frenet
+        if self.horizon[0] != stamp_ns or stamp_ns == self.last_solved_ns:
+            return
+        self.last_solved_ns = stamp_ns
+        horizon = self.horizon[1]
+        cmd = self.controller.step(MeasuredState(*state), horizon)
+        self.steps += 1
+        if not cmd.solved:
+            self.failures += 1
+        if cmd.safe_stop:
+            speed = (0.0, self.cfg.safe_deceleration, 1.0)
+        else:
+            speed = (float(horizon.v_cmd[0]), self.p["accel_limit"], 0.0)
+        self.last_steer = (cmd.theta_R, cmd.beta_R)
+        self.controller_stop = cmd.reason if cmd.safe_stop else ""
+        self.speed_pub.publish(cv.vector3_msg(stamp, *speed))
+        self.steer_pub.publish(cv.vector3_msg(stamp, cmd.theta_R, cmd.beta_R, 0.0))
+        self.status_pub.publish(array_msg(stamp, [self._solve_status(cmd)]))
+        self.safe_stopping = False
+
+    def _solve_status(self, cmd):
+        values = {"controller": self.cfg.controller, "status": cmd.status.value, "iterations": cmd.iterations,
+                  "solve_time_ms": cmd.solve_time_s * 1e3, "step_time_ms": cmd.step_time_s * 1e3,
+                  "theta_R": cmd.theta_R, "beta_R": cmd.beta_R, "safe_stop": cmd.safe_stop,
+                  "slack_max": cmd.slack_max, "failures": self.failures, "steps": self.steps}
+        for label, vec in (("tube_error", cmd.tube_error), ("feedback_error", cmd.feedback_error)):
+            if vec is not None:
+                values.update({f"{label}_{n}": float(v) for n, v in zip(STATE_NAMES, vec)})
+        message = cmd.status.value + (f": {cmd.reason}" if cmd.reason else "")
+        return status_msg(f"{self.get_name()}: mpc solve checker", _LEVELS[cmd.status], message, values)
+
+    def _check_watchdog(self) -> None:
+        now = self._now()
+        stale = self.watchdog.check(now)
+        counts = dict(steps=self.steps, solver_failures=self.failures, stale_trips=self.watchdog.trips,
+                      dropped=self.drops.total, controller=self.cfg.controller)
+        if stale:
+            # Safe stop: hold theta_R-beta_R (so the wheels hold) and decelerate to standstill.
+            stamp = self.get_clock().now().to_msg()
+            self.speed_pub.publish(cv.vector3_msg(stamp, 0.0, self.cfg.safe_deceleration, 1.0))
+            self.steer_pub.publish(cv.vector3_msg(stamp, *self.last_steer, 0.0))
+            if not self.safe_stopping:
+                self.get_logger().error(f"stale input {', '.join(stale)}: safe stop")
+            self.safe_stopping = True
+            self.diag.update(ERROR, f"stale input: {', '.join(stale)}; safe stop", **counts)
+        elif self.controller_stop:
+            self.diag.update(ERROR, f"controller safe stop: {self.controller_stop}", **counts)
+        elif self._last_drop:
+            self.diag.update(WARN, f"dropped messages: {self._last_drop}", **counts)
+        else:
+            self.diag.update(OK, "solving", **counts)
+        self._last_drop = ""
+
+
+main = main_for("mpc_solver")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

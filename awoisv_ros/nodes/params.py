@@ -1,0 +1,86 @@
+"""Typed ROS parameter declarations with units (one table per node, checked against config/nodes.yaml).
+
+`Param(name, default, unit, description)`: the ROS type follows the default (bool, int, float, str,
+list of float, list of str). Nodes declare their table with `declare(node, PARAMS)`, which returns
+a plain dict and raises ValueError naming the parameter when a value is out of its `check`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
+NODES_FILE = CONFIG_DIR / "nodes.yaml"
+MPC_FILE = CONFIG_DIR / "mpc.yaml"
+
+_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+          float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
+_ARRAY_TYPES = {float: ParameterType.PARAMETER_DOUBLE_ARRAY, str: ParameterType.PARAMETER_STRING_ARRAY,
+                int: ParameterType.PARAMETER_INTEGER_ARRAY}
+
+
+@dataclass(frozen=True)
+class Param:
+    """A node parameter: default value (fixes the type), unit ('-' if none), description, check."""
+
+    name: str
+    default: Any
+    unit: str
+    description: str
+    check: Callable[[Any], bool] | None = None
+    rule: str = ""
+
+    @property
+    def ros_type(self) -> int:
+        if isinstance(self.default, (list, tuple)):
+            if not self.default:
+                raise ValueError(f"{self.name}: array defaults must be non-empty to fix the type")
+            return _ARRAY_TYPES[type(self.default[0])]
+        return _TYPES[type(self.default)]
+
+    @property
+    def type_name(self) -> str:
+        if isinstance(self.default, (list, tuple)):
+            return f"{type(self.default[0]).__name__}[]"
+        return type(self.default).__name__
+
+
+def positive(x) -> bool:
+    return x > 0
+
+
+def non_negative(x) -> bool:
+    return x >= 0
+
+
+def one_of(*choices):
+    return lambda x: x in choices
+
+
+def declare(node, params) -> dict:
+    """Declare every Param on `node` (values from --params-file or overrides) and return them."""
+    values = {}
+    for p in params:
+        descriptor = ParameterDescriptor(name=p.name, type=p.ros_type,
+                                         description=f"{p.description} [{p.unit}]")
+        default = list(p.default) if isinstance(p.default, tuple) else p.default
+        value = node.declare_parameter(p.name, default, descriptor).value
+        if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
+            value = list(value)
+        if p.check is not None and not p.check(value):
+            raise ValueError(f"parameter {p.name} = {value!r}: {p.rule or 'out of range'}")
+        values[p.name] = value
+    return values
+
+
+def config_path(value: str, default: Path) -> Path:
+    """A config file parameter: '' -> the package default, relative -> under the package config dir."""
+    if not value:
+        return default
+    path = Path(value)
+    if not path.is_absolute() and not path.exists():
+        path = CONFIG_DIR / path
+    return path

@@ -1,0 +1,385 @@
+"""plant_simulator: the truth plant (awoisv_ros.sim.TruthPlant) behind the ECU.
+
+Wheel and drive commands come from CAN through msg_bridge.SteeringEcu (command_source 'can': bad
+counter/checksum frames are rejected and counted, a sender missing for `ecu_timeout_periods`
+periods puts the plant in the ECU safe state: wheels held, deceleration to standstill) or from
+/awoisv/wheel_cmd + /awoisv/speed_cmd (command_source 'topic', same timeout rule). Publishes
+/odom (measured, with the configured noise), /awoisv/wheel_state and, in sim-time mode, /clock.
+
+time_mode 'sim': the plant is the time master and runs in lock-step: it publishes /clock and the
+state at t_k, waits for the command cycle computed from it, then advances by one control period
+(faster than real time when the loop is faster). A cycle missing after `lockstep_timeout` wall
+seconds is a dropped period: the plant advances with what the ECU holds (its timeout applies).
+time_mode 'realtime': a 50 Hz wall-clock loop that publishes the state on each tick; the command
+cycle computed from it acts from its arrival on (the previous command until then) and a period
+in which none arrives is a missed period. The period is integrated once the cycle arrived, so
+the plant does not compete with the tracker while it computes; a plant that finishes after the
+next tick publishes at once (an overrun) and keeps the 50 Hz grid.
+
+Drive: the ECU ramps its speed set-point toward SpeedRef at AccelLimit (that acceleration is the
+feed-forward while the ramp limits, 0 otherwise) and the SpeedController turns it into wheel
+torques along the direction the commanded wheel angles drive (their kinematic sideslip, = beta_R).
+"""
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from msg_bridge import DB, EcuCommand, EcuState, SteeringEcu, open_bus
+from msg_bridge.bus import SUPPORTED_INTERFACES
+
+from ..dynamics import kinematic_motion
+from ..frenet import load_scenario
+from ..sim import DEFAULT_PLANT_FILE, PlantConfig, SpeedController, TruthPlant
+from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from . import conversions as cv
+from . import qos
+from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
+from .params import Param, config_path, declare, non_negative, one_of, positive
+from .runtime import main_for
+
+DRIVE_ID = DB.get_message_by_name("DriveCmd").frame_id
+
+PARAMS = (
+    Param("scenario", "case3", "-", "scenario whose initial state the plant starts in"),
+    Param("speed", 0.0, "m/s", "peak target speed override of the scenario (0: its own)", non_negative, ">= 0"),
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
+    Param("plant_file", "", "-", "plant YAML ('' = config/plant.yaml)"),
+    Param("time_mode", "sim", "-", "sim (lock-step, publishes /clock) | realtime (wall-clock 50 Hz)",
+          one_of("sim", "realtime"), "sim or realtime"),
+    Param("control_period", 0.02, "s", "plant step = control period", positive, "> 0"),
+    Param("command_source", "can", "-", "can (SteeringEcu on the bus) | topic (wheel_cmd/speed_cmd)",
+          one_of("can", "topic"), "can or topic"),
+    Param("can_interface", "virtual", "-", "python-can interface: virtual | socketcan | udp_multicast",
+          one_of(*SUPPORTED_INTERFACES), " | ".join(SUPPORTED_INTERFACES)),
+    Param("can_channel", "awoisv", "-", "bus channel: virtual name, socketcan device (vcan0) or IPv4 group"),
+    Param("can_bitrate", 500000, "bit/s", "nominal bit rate", positive, "> 0"),
+    Param("ecu_timeout_periods", 3, "periods", "ECU timeout: no complete command for this long -> safe state",
+          positive, "> 0"),
+    Param("ecu_safe_deceleration", 2.0, "m/s^2", "deceleration of the ECU safe state", positive, "> 0"),
+    Param("status_period", 0.1, "s", "EcuStatus heartbeat period on the bus", positive, "> 0"),
+    Param("lockstep_timeout", 0.5, "s (wall)", "sim mode: wait this long for a period's command, "
+          "then count the period as dropped", positive, "> 0"),
+    Param("startup_timeout", 30.0, "s (wall)", "wait at most this long for wait_for_topics (0: start at once)",
+          non_negative, ">= 0"),
+    Param("wait_for_topics", ["/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
+                              "/awoisv/speed_cmd", "/awoisv/wheel_cmd"], "-",
+          "topics that need a publisher and a subscriber before the run starts"),
+    Param("min_odom_subscribers", 1, "-", "subscribers /odom needs before the run starts", non_negative, ">= 0"),
+    Param("min_clock_subscribers", 0, "-", "sim mode: subscribers /clock needs before the run starts (the "
+          "sim-time nodes)", non_negative, ">= 0"),
+    Param("settle_time", 0.5, "s (wall)", "extra wait after the graph is complete (endpoint matching)",
+          non_negative, ">= 0"),
+    Param("publish_ground_truth", True, "-", "also publish the noise-free state on /awoisv/ground_truth"),
+    Param("frame_id", "odom", "-", "frame of /odom"),
+    Param("child_frame_id", "base_link", "-", "body frame of /odom"),
+    Param("speed_kp", 4.0, "1/s", "speed loop proportional gain", non_negative, ">= 0"),
+    Param("speed_ki", 4.0, "1/s^2", "speed loop integral gain", non_negative, ">= 0"),
+    Param("stats_file", "", "-", "write timing and ECU counters (JSON) here at shutdown ('' = off)"),
+    Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+)
+
+
+class TopicCommandLink:
+    """Commands from /awoisv/wheel_cmd and /awoisv/speed_cmd with the ECU's timeout rule."""
+
+    def __init__(self, node, names, period: float, timeout_periods: int, safe_decel: float):
+        self.names, self.timeout = names, period * timeout_periods
+        self.safe_decel = safe_decel
+        self.angles = None
+        self.speed = None
+        self.t_wheels = self.t_speed = None
+        self.now = lambda: 0.0
+        self.cycle = threading.Event()
+        self.cycles = 0
+        self.timeouts = 0
+        self.rejected = 0
+        self.state = EcuState.WAITING
+        qos.subscription(node, qos.WHEEL_CMD, self._on_wheels)
+        qos.subscription(node, qos.SPEED_CMD, self._on_speed)
+
+    def _on_wheels(self, msg) -> None:
+        try:
+            self.angles = cv.joint_positions(msg, self.names)[0]
+        except cv.MalformedMessage:
+            self.rejected += 1
+            return
+        self.t_wheels = self.now()
+        self.cycles += 1
+        self.cycle.set()
+
+    def _on_speed(self, msg) -> None:
+        try:
+            self.speed = cv.speed_from_msg(msg)
+        except cv.MalformedMessage:
+            self.rejected += 1
+            return
+        self.t_speed = self.now()
+
+    def command(self, t: float) -> EcuCommand:
+        fresh = (self.t_wheels is not None and self.t_speed is not None
+                 and t - self.t_wheels <= self.timeout + 1e-9 and t - self.t_speed <= self.timeout + 1e-9)
+        if fresh:
+            self.state = EcuState.SAFE_STOP if self.speed.safe_stop else EcuState.OK
+        elif self.state in (EcuState.OK, EcuState.SAFE_STOP):
+            self.state = EcuState.TIMEOUT_SAFE_STOP
+            self.timeouts += 1
+        if not fresh or self.speed.safe_stop:
+            return EcuCommand(self.angles, 0.0, self.speed.accel_limit if fresh else self.safe_decel, True)
+        return EcuCommand(self.angles, self.speed.speed, self.speed.accel_limit, False)
+
+    def values(self) -> dict:
+        return {"ecu_state": self.state.name, "cycles": self.cycles, "rejected": self.rejected,
+                "timeouts": self.timeouts}
+
+    def close(self) -> None:
+        pass
+
+
+class CanCommandLink:
+    """SteeringEcu fed by a reader thread; a complete cycle is an accepted DriveCmd."""
+
+    def __init__(self, bus, ecu: SteeringEcu):
+        self.bus, self.ecu = bus, ecu
+        self.lock = threading.Lock()
+        self.now = time.monotonic
+        self.cycle = threading.Event()
+        self.cycles = 0
+        self._running = True
+        self._thread = threading.Thread(target=self._read, name="ecu_rx", daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        while self._running:
+            try:
+                msg = self.bus.recv(timeout=0.05)
+            except Exception:  # bus closed under us at shutdown
+                return
+            if msg is None:
+                continue
+            with self.lock:
+                accepted = self.ecu.feed(msg, self.now())
+            if accepted and msg.arbitration_id == DRIVE_ID:
+                self.cycles += 1
+                self.cycle.set()
+
+    def command(self, t: float) -> EcuCommand:
+        with self.lock:
+            self.ecu.poll(max(t, self.now()))
+            return self.ecu.command()
+
+    def status_frame(self):
+        with self.lock:
+            return self.ecu.status_message()
+
+    def values(self) -> dict:
+        with self.lock:
+            c = self.ecu.counters
+            state = self.ecu.state
+        return {"ecu_state": state.name, "cycles": self.cycles, "accepted": c.accepted,
+                "bad_checksum": c.bad_checksum, "bad_counter": c.bad_counter, "unknown_id": c.unknown_id,
+                "malformed": c.malformed, "out_of_range": c.out_of_range, "own_id_ignored": c.own_id_ignored,
+                "timeouts": c.timeouts}
+
+    def close(self) -> None:
+        self._running = False
+        self._thread.join(timeout=1.0)
+
+
+class PlantSimulatorNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("plant_simulator", **kwargs)
+        self.p = p = declare(self, PARAMS)
+        if p["time_mode"] == "sim" and self.get_parameter("use_sim_time").value:
+            raise ValueError("use_sim_time: the plant is the time master in sim mode; leave it false")
+        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        self.config = PlantConfig.from_yaml(config_path(p["plant_file"], DEFAULT_PLANT_FILE))
+        self.plant = TruthPlant(self.vehicle, self.config)
+        self.speed_loop = SpeedController(self.vehicle, kp=p["speed_kp"], ki=p["speed_ki"])
+        scenario = load_scenario(p["scenario"], speed=p["speed"] or None)
+        x, y, psi = scenario.initial_pose()
+        self.plant.reset(x=x, y=y, psi=psi, vx=scenario.initial.v)
+        self.v_set = scenario.initial.v
+        self.names = cv.wheel_joint_names(self.vehicle.n_axles)
+        self.period_ns = round(p["control_period"] * 1e9)
+        cfg = self.config
+        self.pose_var = (cfg.noise_position ** 2, cfg.noise_position ** 2, cfg.noise_heading ** 2)
+        self.twist_var = (cfg.noise_speed ** 2, cfg.noise_speed ** 2, cfg.noise_yaw_rate ** 2)
+        self.sim = p["time_mode"] == "sim"
+        self.t_ns = 0
+        self.ticks = self.missed = self.overruns = 0
+        self.max_late = 0.0
+        self.wall_start = None
+        self.failure = ""
+        self.bus = None
+        if p["command_source"] == "can":
+            self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+            ecu = SteeringEcu(self.vehicle.n_axles, p["control_period"], p["ecu_timeout_periods"],
+                              max_steer_rad=self.vehicle.steer_max, safe_decel_mps2=p["ecu_safe_deceleration"])
+            self.link = CanCommandLink(self.bus, ecu)
+        else:
+            self.link = TopicCommandLink(self, self.names, p["control_period"], p["ecu_timeout_periods"],
+                                         p["ecu_safe_deceleration"])
+        if self.sim:
+            self.link.now = lambda: self.t_ns * 1e-9
+        self.odom_pub = qos.publisher(self, qos.ODOM)
+        self.wheel_pub = qos.publisher(self, qos.WHEEL_STATE)
+        self.truth_pub = qos.publisher(self, qos.GROUND_TRUTH) if p["publish_ground_truth"] else None
+        self.clock_pub = qos.publisher(self, qos.CLOCK) if self.sim else None
+        # in sim mode the plant's diagnostics carry the simulated time, like every other node's
+        self.diag = DiagnosticReporter(self, "plant", p["diagnostics_period"], stamp=self._now_stamp)
+        self.create_timer(p["diagnostics_period"], self._report)
+        self._running = True
+        self._thread = threading.Thread(target=self._run, name="plant_loop", daemon=True)
+        self._thread.start()
+
+    # ---- loop ------------------------------------------------------------------------------------
+    def _graph_ready(self) -> bool:
+        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0
+                        for t in self.p["wait_for_topics"])
+        clock_ok = self.clock_pub is None or self.clock_pub.get_subscription_count() >= self.p["min_clock_subscribers"]
+        return topics_ok and clock_ok and self.odom_pub.get_subscription_count() >= self.p["min_odom_subscribers"]
+
+    def _wait_ready(self) -> None:
+        if self.p["startup_timeout"] == 0:
+            return
+        deadline = time.monotonic() + self.p["startup_timeout"]
+        while self._running and not self._graph_ready():
+            if time.monotonic() > deadline:
+                self.get_logger().error("startup_timeout: graph incomplete, starting anyway")
+                break
+            time.sleep(0.05)
+        time.sleep(self.p["settle_time"])
+
+    def _now_stamp(self):
+        return cv.stamp_from_ns(self.t_ns) if self.sim else self.get_clock().now().to_msg()
+
+    def _publish(self, meas) -> None:
+        stamp = self._now_stamp()
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=stamp))
+        self.odom_pub.publish(cv.odometry_msg(stamp, self.p["frame_id"], self.p["child_frame_id"], meas.x, meas.y,
+                                              meas.psi, meas.vx, meas.vy, meas.r, self.pose_var, self.twist_var))
+        self.wheel_pub.publish(cv.joint_state_msg(stamp, self.names, meas.delta, meas.delta_rate))
+        if self.truth_pub is not None:
+            true = self.plant.state
+            self.truth_pub.publish(cv.odometry_msg(stamp, self.p["frame_id"], self.p["child_frame_id"], true.x,
+                                                   true.y, true.psi, true.vx, true.vy, true.r))
+
+    def _advance(self, meas, cmd, duration: float) -> None:
+        """Integrate `duration` s with the ECU command `cmd` and the speed loop on `meas`."""
+        delta = self.plant.state.delta if cmd.wheel_angles is None else cmd.wheel_angles
+        target = 0.0 if cmd.safe_stop else cmd.speed_mps
+        step = cmd.accel_limit_mps2 * duration
+        change = target - self.v_set
+        a_ff = 0.0
+        if abs(change) > step:
+            change = math.copysign(step, change)
+            a_ff = change / duration
+        self.v_set += change
+        beta_ref = None if cmd.wheel_angles is None else kinematic_motion(delta, self.vehicle.wheel_positions)[0]
+        torques = self.speed_loop.torques(self.v_set, a_ff, meas, duration, beta_ref=beta_ref)
+        self.plant.step(np.asarray(delta, dtype=float), torques, duration)
+
+    def _realtime_period(self, meas, held, t_pub: float, dt: float):
+        """One real-time period from the tick t_pub (monotonic s): wait for the command cycle computed
+        from the state just published, then integrate the period with the previous command up to
+        its arrival and the new one after it (at once, so the integration does not compete with
+        the tracker while it computes). Returns (a cycle arrived in the period, command to hold)."""
+        arrived = self.link.cycle.wait(max(t_pub + dt - time.monotonic(), 0.0))
+        offset = time.monotonic() - t_pub
+        cmd = self.link.command(time.monotonic())
+        if arrived and held is not None and 0.0 < offset < dt:
+            self._advance(meas, held, offset)
+            self._advance(meas, cmd, dt - offset)
+        else:
+            self._advance(meas, cmd, dt)
+        return arrived or self.link.cycles == 0, cmd   # start-up (no cycle yet) is not a miss
+
+    def _run(self) -> None:
+        self._wait_ready()
+        dt = self.p["control_period"]
+        status_every = max(1, round(self.p["status_period"] / dt))
+        self.wall_start = time.monotonic()
+        next_tick = self.wall_start
+        held = None   # real time: the command acting at the start of the period
+        while self._running:
+            meas = self.plant.measure()
+            self.link.cycle.clear()
+            try:
+                self._publish(meas)
+            except RCLError:  # context shut down (SIGINT/SIGTERM) while the loop was running
+                return
+            try:
+                if self.sim:
+                    got = self.link.cycle.wait(self.p["lockstep_timeout"])
+                    if not self._running:
+                        break
+                    self._advance(meas, self.link.command(self.t_ns * 1e-9), dt)
+                else:
+                    t_pub = next_tick
+                    next_tick += dt
+                    got, held = self._realtime_period(meas, held, t_pub, dt)
+            except (FloatingPointError, ValueError) as exc:
+                self.failure = str(exc)
+                self.get_logger().error(f"plant stopped: {exc}")
+                return
+            self.missed += int(not got)
+            if not self.sim:  # publish the next state on the tick (late: at once, keeping the grid)
+                late = time.monotonic() - next_tick
+                if late > 0.0:
+                    self.overruns += 1
+                    self.max_late = max(self.max_late, late)
+                    if late > dt:  # more than a period behind: restart the grid
+                        next_tick = time.monotonic()
+                else:
+                    time.sleep(-late)
+            self.t_ns += self.period_ns
+            self.ticks += 1
+            if self.bus is not None and self.ticks % status_every == 0:
+                self.bus.send(self.link.status_frame(), timeout=0.01)
+
+    # ---- diagnostics -----------------------------------------------------------------------------
+    def stats(self) -> dict:
+        wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
+        sim_time = self.ticks * self.p["control_period"]
+        return {"time_mode": self.p["time_mode"], "command_source": self.p["command_source"],
+                "ticks": self.ticks, "sim_time_s": sim_time, "wall_time_s": wall,
+                "real_time_factor": sim_time / wall if wall > 0 else 0.0,
+                "missed_periods": self.missed, "overruns": self.overruns, "max_late_ms": self.max_late * 1e3,
+                **self.link.values()}
+
+    def _report(self) -> None:
+        values = self.stats()
+        state = values.get("ecu_state")
+        if self.failure:
+            self.diag.update(ERROR, f"plant stopped: {self.failure}", **values)
+        elif state == EcuState.TIMEOUT_SAFE_STOP.name:
+            self.diag.update(ERROR, "command timeout: safe state (wheels held, decelerating)", **values)
+        elif state == EcuState.SAFE_STOP.name:
+            self.diag.update(WARN, "safe stop requested", **values)
+        else:
+            self.diag.update(OK, "running" if self.ticks else "waiting for the graph", **values)
+
+    def close(self) -> None:
+        self._running = False
+        self._thread.join(timeout=2.0)
+        self.link.close()
+        if self.p["stats_file"]:
+            Path(self.p["stats_file"]).write_text(json.dumps(self.stats(), indent=1))
+        if self.bus is not None:
+            self.bus.shutdown()
+
+
+main = main_for("plant_simulator")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

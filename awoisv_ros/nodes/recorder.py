@@ -1,0 +1,72 @@
+"""recorder: raw (serialized) subscriptions to the project topics written to a rosbag2 (MCAP).
+
+Each message is stored as received (CDR bytes, no deserialisation) with the receive time on the
+node clock (simulated time when use_sim_time is set). The bag is closed cleanly on SIGINT and
+SIGTERM (rclpy turns both into a shutdown; `close()` writes the MCAP summary and metadata.yaml).
+"""
+from __future__ import annotations
+
+import datetime
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+from ..bag.writer import STORAGES, BagWriter, qos as bag_qos
+from . import qos
+from .diagnostics import OK, DiagnosticReporter
+from .params import Param, declare, one_of, positive
+from .runtime import main_for
+
+PARAMS = (
+    Param("bag_path", "", "-", "new bag directory ('' = ./awoisv_<date>_<time>)"),
+    Param("topics", list(qos.TOPICS), "-", "topics to record (must be in the project topic table)"),
+    Param("metadata", ["recorded_by=awoisv_ros recorder"], "-",
+          "key=value pairs stored in the bag's metadata.yaml custom_data (the HIL runner adds the scenario)",
+          lambda v: all("=" in kv for kv in v), "entries of the form key=value"),
+    Param("storage", "mcap", "-", "rosbag2 storage: mcap | sqlite3", one_of(*STORAGES), "mcap or sqlite3"),
+    Param("diagnostics_period", 1.0, "s", "period of the /diagnostics status", positive, "> 0"),
+)
+
+
+class RecorderNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("recorder", **kwargs)
+        self.p = p = declare(self, PARAMS)
+        unknown = [t for t in p["topics"] if t not in qos.TOPICS]
+        if unknown:
+            raise ValueError(f"parameter topics: not project topics: {unknown}")
+        path = p["bag_path"] or datetime.datetime.now().strftime("awoisv_%Y%m%d_%H%M%S")
+        self.bag = BagWriter(path, p["storage"])
+        for entry in p["metadata"]:
+            key, _, value = entry.partition("=")
+            self.bag.set_metadata(key.strip(), value.strip())
+        self.diag = DiagnosticReporter(self, "recording", p["diagnostics_period"])
+        self._subs = []
+        for name in p["topics"]:
+            topic = qos.TOPICS[name]
+            profile = qos.recorder_qos(topic)
+            self.bag.add_topic(name, topic.msgtype, bag_qos(
+                topic.qos.depth, topic.qos.reliability == ReliabilityPolicy.RELIABLE,
+                topic.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL))
+            self._subs.append(self.create_subscription(topic.msg_class, name, self._writer_for(name),
+                                                       profile, raw=True))
+        self.create_timer(p["diagnostics_period"], self._report)
+        self.get_logger().info(f"recording {len(p['topics'])} topics to {self.bag.path}")
+
+    def _writer_for(self, name: str):
+        def write(data: bytes) -> None:
+            self.bag.write(name, self.get_clock().now().nanoseconds, data)
+        return write
+
+    def _report(self) -> None:
+        self.diag.update(OK, "recording", path=str(self.bag.path), messages=sum(self.bag.counts.values()))
+
+    def close(self) -> None:
+        self.bag.close()
+        self.get_logger().info(f"bag closed: {self.bag.path} ({sum(self.bag.counts.values())} messages)")
+
+
+main = main_for("recorder")
+
+if __name__ == "__main__":
+    raise SystemExit(main())

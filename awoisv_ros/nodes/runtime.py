@@ -1,0 +1,96 @@
+"""Process entry points: run one node (console scripts) or several in one executor (composition).
+
+SIGINT and SIGTERM are handled by rclpy (its handlers shut the context down and the spin loop
+ends); every node's `close()` then releases its resources (CAN bus, bag, simulation thread)
+before the node is destroyed, so a stopped process leaves no half-written bag and no open socket.
+A bad parameter or configuration ends the process with exit code 2 and a message naming it.
+"""
+from __future__ import annotations
+
+import gc
+import importlib
+import os
+import sys
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+NODE_CLASSES = {
+    "path_preprocessor": "awoisv_ros.nodes.path_preprocessor:PathPreprocessorNode",
+    "mpc_solver": "awoisv_ros.nodes.mpc_solver:MpcSolverNode",
+    "wheel_angles": "awoisv_ros.nodes.wheel_angles:WheelAnglesNode",
+    "can_bridge": "awoisv_ros.nodes.can_bridge:CanBridgeNode",
+    "plant_simulator": "awoisv_ros.nodes.plant_simulator:PlantSimulatorNode",
+    "recorder": "awoisv_ros.nodes.recorder:RecorderNode",
+}
+
+
+def make_executor():
+    """rclpy's EventsExecutor (C++ event queue, far less per-callback overhead than the Python
+    wait-set executors) when AWOISV_EXECUTOR is unset or 'events'; 'single' selects the
+    SingleThreadedExecutor."""
+    choice = os.environ.get("AWOISV_EXECUTOR", "events")
+    if choice == "events":
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if choice == "single":
+        return SingleThreadedExecutor()
+    raise ValueError(f"AWOISV_EXECUTOR: 'events' or 'single', got {choice!r}")
+
+
+def node_class(name: str):
+    if name not in NODE_CLASSES:
+        raise ValueError(f"unknown node {name!r}; choose from {', '.join(NODE_CLASSES)}")
+    module, cls = NODE_CLASSES[name].split(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def spin(names, args=None) -> int:
+    """Create the named nodes in one process, spin them on one executor until shutdown."""
+    rclpy.init(args=args)
+    nodes = []
+    code = 0
+    try:
+        for name in names:
+            nodes.append(node_class(name)())
+        executor = make_executor()
+        for node in nodes:
+            executor.add_node(node)
+        gc.collect()
+        gc.freeze()  # start-up objects out of the collector's way: shorter GC pauses in the 50 Hz loop
+        while rclpy.ok():  # spin_once slices let Python run the SIGINT/SIGTERM handlers
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, ParameterException) as exc:  # bad parameters or configuration: say which
+        print(f"{' + '.join(names)}: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        for node in reversed(nodes):
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+def main_for(name: str):
+    """Console-script entry point of one node."""
+    def main(args=None) -> int:
+        return spin([name], sys.argv if args is None else args)
+    main.__name__ = f"main_{name}"
+    return main
+
+
+def compose_main(argv=None) -> int:
+    """`python -m awoisv_ros.nodes.compose NODE [NODE...] [--ros-args ...]`: nodes in one process."""
+    argv = sys.argv if argv is None else argv
+    split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    names = argv[1:split]
+    if not names:
+        print(f"usage: {argv[0]} NODE [NODE...] [--ros-args ...]; nodes: {', '.join(NODE_CLASSES)}",
+              file=sys.stderr)
+        return 2
+    return spin(names, [argv[0], *argv[split:]])

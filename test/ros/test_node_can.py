@@ -1,0 +1,196 @@
+"""CAN side of the ROS layer (rclpy, one process, python-can virtual bus): can_bridge encodes the
+commands, plant_simulator's ECU rejects bad frames, times out to the safe state and runs lock-step."""
+import math
+import os
+
+import can
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from rclpy.parameter import Parameter  # noqa: E402
+
+from msg_bridge import AwoisvCodec, EcuState, SteeringCommandSender, SteeringEcu, decode_frame, open_bus  # noqa: E402
+from awoisv_ros.nodes import conversions as cv  # noqa: E402
+from awoisv_ros.nodes import qos  # noqa: E402
+from awoisv_ros.nodes.can_bridge import CanBridgeNode  # noqa: E402
+from awoisv_ros.nodes.diagnostics import ERROR, level_of, status_values  # noqa: E402
+from awoisv_ros.nodes.plant_simulator import PlantSimulatorNode  # noqa: E402
+
+DOMAIN_ID = 74
+NS = 1_000_000_000
+NAMES = cv.wheel_joint_names(4)
+ANGLES = np.radians([5.0, 4.0, 2.0, 1.5, -2.0, -1.5, -5.0, -4.0])
+
+
+def _drain(bus, timeout=0.0):
+    frames = []
+    while (msg := bus.recv(timeout=timeout)) is not None:
+        frames.append(msg)
+        timeout = 0.0
+    return frames
+
+
+@pytest.fixture
+def bridge(ros, collect, request):
+    channel = f"test_bridge_{os.getpid()}_{request.node.name}"
+    node = ros.add(CanBridgeNode(context=ros.context, parameter_overrides=[
+        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel)]))
+    test = ros.node("bridge_test")
+    pubs = {n: qos.publisher(test, n) for n in (qos.WHEEL_CMD, qos.SPEED_CMD)}
+    diag = collect(test, qos.DIAGNOSTICS)
+    for p in pubs.values():
+        ros.wait_matched(p)
+    bus = open_bus("virtual", channel)
+    yield node, pubs, bus, diag
+    bus.shutdown()
+
+
+def _command(ros, pubs, t_ns, angles=ANGLES, speed=(2.0, 1.0, 0.0)):
+    pubs[qos.SPEED_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(t_ns), *speed))
+    ros.spin_for(0.05)
+    pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(cv.stamp_from_ns(t_ns), NAMES, angles, np.zeros(8)))
+    ros.spin_for(0.05)
+
+
+def test_bridge_sends_one_valid_cycle_per_wheel_command(ros, bridge):
+    node, pubs, bus, _ = bridge
+    ecu = SteeringEcu(4)
+    _command(ros, pubs, ros.now_ns())
+    frames = _drain(bus, 1.0)
+    # one cycle for the command; any later cycles are the watchdog's held safe-stop cycles
+    assert [f.arbitration_id for f in frames] == [0x100, 0x101, 0x102, 0x103, 0x120] * (len(frames) // 5)
+    assert all(decode_frame(f).safe_stop for f in frames[9::5])
+    assert not decode_frame(frames[4]).safe_stop
+    frames = frames[:5]
+    for f in frames:
+        assert ecu.feed(f, 1.0)
+    assert ecu.state is EcuState.OK
+    np.testing.assert_allclose(ecu.wheel_angles, ANGLES, atol=math.radians(0.005))
+    cmd = ecu.command()
+    assert (cmd.speed_mps, cmd.accel_limit_mps2, cmd.safe_stop) == pytest.approx((2.0, 1.0, False))
+
+
+def test_bridge_drops_nan_and_requests_safe_stop_without_fresh_speed(ros, bridge):
+    node, pubs, bus, _ = bridge
+    _command(ros, pubs, ros.now_ns(), angles=np.full(8, np.nan))
+    assert node.drops.counts["malformed wheel_cmd"] == 1 and _drain(bus) == []
+    # wheel command whose speed command is 1 s older (beyond the watchdog window): SafeStopReq
+    now = ros.now_ns()
+    pubs[qos.SPEED_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(now - NS), 2.0, 1.0, 0.0))
+    ros.spin_for(0.05)
+    pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(cv.stamp_from_ns(now), NAMES, ANGLES, np.zeros(8)))
+    ros.spin_for(0.05)
+    drive = [decode_frame(f) for f in _drain(bus, 1.0) if f.arbitration_id == 0x120]
+    assert drive and drive[0].safe_stop and drive[0].speed_mps == 0.0
+
+
+def test_bridge_holds_angles_with_safe_stop_when_commands_stop_and_reports_the_ecu(ros, bridge, diags):
+    node, pubs, bus, diag = bridge
+    _command(ros, pubs, ros.now_ns())
+    _drain(bus, 1.0)
+    ros.spin_for(0.3)                        # no wheel_cmd for 0.3 s >> 3 periods
+    frames = _drain(bus)
+    drive = [decode_frame(f) for f in frames if f.arbitration_id == 0x120]
+    assert len(drive) >= 5 and all(d.safe_stop and d.speed_mps == 0.0 for d in drive)
+    held = SteeringEcu(4)
+    for f in frames:
+        held.feed(f, 0.0)
+    np.testing.assert_allclose(held.wheel_angles, ANGLES, atol=math.radians(0.005))
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "stale" in s.message
+                                      for s in diags(diag, "can_bridge")), 3.0)
+    ecu = SteeringEcu(4)
+    bus.send(ecu.status_message())           # the ECU's heartbeat is read back and reported
+    assert ros.spin_until(lambda: any(status_values(s).get("ecu_state") == "WAITING"
+                                      for s in diags(diag, "can_bridge")), 3.0)
+
+
+@pytest.fixture
+def plant(ros, collect, request):
+    channel = f"test_plant_{os.getpid()}_{request.node.name}"
+    node = ros.add(PlantSimulatorNode(context=ros.context, parameter_overrides=[
+        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel),
+        Parameter("startup_timeout", value=0.0), Parameter("settle_time", value=0.0),
+        Parameter("lockstep_timeout", value=0.25), Parameter("scenario", value="case1")]))
+    test = ros.node("plant_test")
+    outs = {n: collect(test, n) for n in (qos.ODOM, qos.CLOCK, qos.GROUND_TRUTH, qos.DIAGNOSTICS)}
+    bus = open_bus("virtual", channel)
+    yield node, outs, bus
+    bus.shutdown()
+
+
+def test_plant_lock_step_rejects_bad_frames_and_times_out_to_the_safe_state(ros, plant, diags):
+    node, outs, bus, = plant
+    sender = SteeringCommandSender(bus, 4)
+    # lock-step: each command cycle advances the plant by exactly one period
+    assert ros.spin_until(lambda: len(outs[qos.ODOM]) >= 1, 10.0)
+
+    def cycle():  # like the tracker: one command cycle per odometry sample
+        n = len(outs[qos.ODOM])
+        sender.send(np.zeros(8), 4.0, 1.0)
+        assert ros.spin_until(lambda: len(outs[qos.ODOM]) > n, 5.0)
+
+    cycle()
+    cycle()                                          # start-up (discovery) is over
+    ticks0, missed0 = node.ticks, node.missed
+    for _ in range(20):
+        cycle()
+    stats = node.stats()
+    assert stats["ecu_state"] == "OK" and stats["timeouts"] == 0
+    assert stats["ticks"] - ticks0 == 20 and stats["missed_periods"] == missed0
+    # bad checksum and a repeated counter are rejected and counted
+    good = AwoisvCodec(4).encode_drive(4.0, 1.0, True, False)
+    bad = can.Message(arbitration_id=good.arbitration_id, data=bytes(good.data[:7]) + bytes([good.data[7] ^ 0xFF]),
+                      is_extended_id=False)
+    bus.send(bad)
+    frames = sender.codec.encode_cycle(np.zeros(8), 4.0, 1.0, True, False)
+    for f in frames:
+        bus.send(f)
+    bus.send(frames[0])                      # replay: same counter again
+    ros.spin_for(0.3)
+    stats = node.stats()
+    assert stats["bad_checksum"] == 1 and stats["bad_counter"] >= 1
+    # sender silent: periods are dropped after lockstep_timeout, the ECU times out (3 periods) and
+    # the plant decelerates with the wheels held
+    v_before = outs[qos.GROUND_TRUTH].last.twist.twist.linear.x
+    assert ros.spin_until(lambda: node.stats()["ecu_state"] == "TIMEOUT_SAFE_STOP", 5.0)
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "timeout" in s.message
+                                      for s in diags(outs[qos.DIAGNOSTICS], "plant_simulator")), 5.0)
+    ros.spin_for(1.5)
+    assert node.stats()["missed_periods"] - missed0 >= 4
+    assert outs[qos.GROUND_TRUTH].last.twist.twist.linear.x < v_before
+    t_clock = [m.clock.sec + 1e-9 * m.clock.nanosec for m in outs[qos.CLOCK].msgs]
+    assert np.all(np.diff(t_clock) > 0) and np.allclose(np.diff(t_clock), 0.02)
+
+
+def test_plant_topic_mode_steps_per_wheel_command_and_times_out(ros, collect, diags):
+    node = ros.add(PlantSimulatorNode(context=ros.context, parameter_overrides=[
+        Parameter("command_source", value="topic"), Parameter("startup_timeout", value=0.0),
+        Parameter("settle_time", value=0.0), Parameter("lockstep_timeout", value=0.25),
+        Parameter("scenario", value="case1")]))
+    test = ros.node("plant_topic_test")
+    pubs = {n: qos.publisher(test, n) for n in (qos.WHEEL_CMD, qos.SPEED_CMD)}
+    odom = collect(test, qos.ODOM)
+    diag = collect(test, qos.DIAGNOSTICS)
+    for p in pubs.values():
+        ros.wait_matched(p)
+    assert ros.spin_until(lambda: len(odom) >= 1, 10.0)
+
+    def cycle():
+        n = len(odom)
+        stamp = odom.last.header.stamp
+        pubs[qos.SPEED_CMD].publish(cv.vector3_msg(stamp, 4.0, 1.0, 0.0))
+        pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(stamp, NAMES, np.full(8, 0.05), np.zeros(8)))
+        assert ros.spin_until(lambda: len(odom) > n, 5.0)
+
+    for _ in range(3):
+        cycle()
+    ticks0, missed0 = node.ticks, node.missed
+    for _ in range(10):
+        cycle()
+    assert (node.ticks - ticks0, node.missed - missed0) == (10, 0)
+    assert node.stats()["ecu_state"] == "OK"
+    assert ros.spin_until(lambda: node.stats()["ecu_state"] == "TIMEOUT_SAFE_STOP", 5.0)
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR for s in diags(diag, "plant_simulator")), 5.0)
+    assert node.link.timeouts == 1

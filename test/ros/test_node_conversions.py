@@ -1,0 +1,104 @@
+"""Message layouts of the ROS layer: round trips and rejection of malformed messages."""
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rclpy")
+
+from awoisv_ros.frenet import load_scenario  # noqa: E402
+from awoisv_ros.nodes import conversions as cv  # noqa: E402
+
+
+def test_stamp_round_trip_is_exact_in_ns():
+    for t_ns in (0, 20_000_000, 123_456_789_012, 10**18 + 7):
+        assert cv.ns_from_stamp(cv.stamp_from_ns(t_ns)) == t_ns
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.3, -2.9, math.pi - 1e-9, -math.pi / 2])
+def test_yaw_quaternion_round_trip(yaw):
+    assert cv.quaternion_yaw(cv.yaw_quaternion(yaw)) == pytest.approx(yaw, abs=1e-12)
+
+
+@pytest.mark.parametrize("v, beta", [(5.0, 0.3), (-2.0, 0.2), (1.0, -1.2), (0.0, 0.0)])
+def test_frenet_state_round_trip(v, beta):
+    msg = cv.frenet_msg(cv.stamp_from_ns(40_000_000), 12.5, -0.3, 0.25, v, beta, 0.05)
+    s, d, e_psi, beta_out, r, v_out = cv.frenet_from_msg(msg)
+    assert (s, d, r) == pytest.approx((12.5, -0.3, 0.05))
+    assert e_psi == pytest.approx(0.25, abs=1e-12)
+    assert v_out == pytest.approx(v, abs=1e-12)
+    if v != 0.0:
+        assert beta_out == pytest.approx(beta, abs=1e-12)
+
+
+def test_frenet_state_needs_frenet_frame_and_finite_values():
+    msg = cv.frenet_msg(cv.stamp_from_ns(0), 1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
+    msg.header.frame_id = "odom"
+    with pytest.raises(cv.MalformedMessage, match="frame_id"):
+        cv.frenet_from_msg(msg)
+    msg = cv.frenet_msg(cv.stamp_from_ns(0), 1.0, float("nan"), 0.0, 1.0, 0.0, 0.0)
+    with pytest.raises(cv.MalformedMessage, match="not finite"):
+        cv.frenet_from_msg(msg)
+
+
+def test_odometry_rejects_inf_twist_and_unnormalised_quaternion():
+    msg = cv.odometry_msg(cv.stamp_from_ns(0), "odom", "base_link", 0, 0, 0, float("inf"), 0, 0)
+    with pytest.raises(cv.MalformedMessage, match="twist"):
+        cv.pose_from_odometry(msg)
+    msg = cv.odometry_msg(cv.stamp_from_ns(0), "odom", "base_link", 0, 0, 0, 1, 0, 0)
+    msg.pose.pose.orientation.w = 2.0
+    with pytest.raises(cv.MalformedMessage, match="quaternion"):
+        cv.pose_from_odometry(msg)
+
+
+def test_horizon_round_trip_keeps_every_stage():
+    path = load_scenario("case3").path
+    h = path.horizon(150.0, 5.0, 0.25, 20)
+    v_cmd = np.linspace(5.0, 6.0, 21)
+    data = cv.horizon_from_msg(cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, v_cmd))
+    for name in ("s", "kappa", "e_psi_ref", "v_ref", "psi_path"):
+        np.testing.assert_array_equal(getattr(data, name), getattr(h, name))
+    np.testing.assert_array_equal(data.v_cmd, v_cmd)
+    assert data.dt == pytest.approx(0.25, abs=1e-9)
+
+
+def test_horizon_rejects_wrong_layout_nan_and_uneven_stages():
+    h = load_scenario("case3").path.horizon(10.0, 2.0, 0.25, 5)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg.joint_names = ["kappa", "s", "e_psi_ref", "v_ref", "v_cmd", "psi_path"]
+    with pytest.raises(cv.MalformedMessage, match="joint_names"):
+        cv.horizon_from_msg(msg)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg.points[3].positions[1] = float("nan")
+    with pytest.raises(cv.MalformedMessage, match="NaN"):
+        cv.horizon_from_msg(msg)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg.points[2].time_from_start.nanosec += 1000
+    with pytest.raises(cv.MalformedMessage, match="equally spaced"):
+        cv.horizon_from_msg(msg)
+
+
+def test_commands_are_validated():
+    assert cv.steer_from_msg(cv.vector3_msg(cv.stamp_from_ns(0), 0.1, -0.2)) == (0.1, -0.2)
+    with pytest.raises(cv.MalformedMessage):
+        cv.steer_from_msg(cv.vector3_msg(cv.stamp_from_ns(0), math.pi / 2, 0.0))
+    sp = cv.speed_from_msg(cv.vector3_msg(cv.stamp_from_ns(0), 3.0, 1.0, 1.0))
+    assert (sp.speed, sp.accel_limit, sp.safe_stop) == (3.0, 1.0, True)
+    for bad in ((3.0, 0.0, 0.0), (3.0, 1.0, 0.5), (float("nan"), 1.0, 0.0)):
+        with pytest.raises(cv.MalformedMessage):
+            cv.speed_from_msg(cv.vector3_msg(cv.stamp_from_ns(0), *bad))
+
+
+def test_joint_positions_by_name_in_any_order():
+    names = cv.wheel_joint_names(4)
+    assert names[:3] == ["axle1_left_steer", "axle1_right_steer", "axle2_left_steer"]
+    angles = np.arange(8) * 0.1
+    msg = cv.joint_state_msg(cv.stamp_from_ns(0), names[::-1], angles[::-1], angles[::-1] * 2)
+    pos, vel = cv.joint_positions(msg, names)
+    np.testing.assert_allclose(pos, angles)
+    np.testing.assert_allclose(vel, angles * 2)
+    with pytest.raises(cv.MalformedMessage, match="missing"):
+        cv.joint_positions(msg, names + ["axle5_left_steer"])
+    msg.position = [float("nan")] * 8
+    with pytest.raises(cv.MalformedMessage, match="NaN"):
+        cv.joint_positions(msg, names)

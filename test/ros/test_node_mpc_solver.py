@@ -1,0 +1,92 @@
+"""mpc_solver node (rclpy, one process): pairing by stamp, outputs, watchdog safe stop, bad input."""
+import pytest
+
+pytest.importorskip("rclpy")
+
+from awoisv_ros.control import MeasuredState, MpcConfig, make_controller  # noqa: E402
+from awoisv_ros.frenet import load_scenario  # noqa: E402
+from awoisv_ros.nodes import conversions as cv  # noqa: E402
+from awoisv_ros.nodes import qos  # noqa: E402
+from awoisv_ros.nodes.diagnostics import ERROR, level_of, status_values  # noqa: E402
+from awoisv_ros.nodes.mpc_solver import MpcSolverNode  # noqa: E402
+from awoisv_ros.vehicle import VehicleParams  # noqa: E402
+
+DOMAIN_ID = 72
+STATE = (50.0, 0.1, 0.05, 0.0, 0.0, 3.0)   # s, d, e_psi, beta, r, v
+
+
+@pytest.fixture
+def setup(ros, collect):
+    node = ros.add(MpcSolverNode(context=ros.context))
+    test = ros.node("mpc_test")
+    pubs = {n: qos.publisher(test, n) for n in (qos.FRENET_STATE, qos.REFERENCE_HORIZON)}
+    outs = {n: collect(test, n) for n in (qos.STEER_CMD, qos.SPEED_CMD, qos.MPC_STATUS, qos.DIAGNOSTICS)}
+    for p in pubs.values():
+        ros.wait_matched(p)
+    for p in (node.steer_pub, node.speed_pub, node.status_pub):
+        ros.wait_matched(p)
+    path = load_scenario("case3").path
+    return node, pubs, outs, path
+
+
+def _send(ros, pubs, path, t_ns, horizon_t_ns=None, state=STATE, dt=0.25):
+    s, d, e, beta, r, v = state
+    h = path.horizon(s, v, dt, 20)
+    pubs[qos.REFERENCE_HORIZON].publish(cv.horizon_msg(cv.stamp_from_ns(horizon_t_ns or t_ns), "odom", h, 3.5))
+    pubs[qos.FRENET_STATE].publish(cv.frenet_msg(cv.stamp_from_ns(t_ns), s, d, e, v, beta, r))
+    return h
+
+
+def test_one_step_per_matching_pair_with_the_controllers_output(ros, setup):
+    node, pubs, outs, path = setup
+    NS = ros.now_ns()
+    h = _send(ros, pubs, path, NS)
+    assert ros.spin_until(lambda: len(outs[qos.MPC_STATUS]) == 1, 10.0)
+    ros.spin_for(0.05)
+    steer, speed = outs[qos.STEER_CMD].last, outs[qos.SPEED_CMD].last
+    for msg in (steer, speed, outs[qos.MPC_STATUS].last):
+        assert cv.ns_from_stamp(msg.header.stamp) == NS
+    reference = make_controller("ft-ltvmpc", VehicleParams.default(), MpcConfig.from_yaml())
+    cmd = reference.step(MeasuredState(*STATE), h)
+    assert (steer.vector.x, steer.vector.y) == pytest.approx((cmd.theta_R, cmd.beta_R), abs=1e-6)
+    assert (speed.vector.x, speed.vector.y, speed.vector.z) == (3.5, 1.0, 0.0)
+    status = status_values(outs[qos.MPC_STATUS].last.status[0])
+    assert status["status"] == "solved" and int(status["iterations"]) > 0
+    assert float(status["solve_time_ms"]) > 0 and "feedback_error_d" in status
+    # a horizon with another stamp is not paired: no second step
+    _send(ros, pubs, path, NS + 20_000_000, horizon_t_ns=NS + 40_000_000)
+    ros.spin_for(0.3)
+    assert node.steps == 1
+
+
+def test_horizon_with_the_wrong_stage_spacing_is_dropped(ros, setup):
+    node, pubs, outs, path = setup
+    NS = ros.now_ns()
+    _send(ros, pubs, path, NS, dt=0.2)
+    assert ros.spin_until(lambda: node.drops.counts["malformed reference_horizon"] == 1, 5.0)
+    ros.spin_for(0.2)
+    assert node.steps == 0
+    assert all(cv.ns_from_stamp(m.header.stamp) != NS for m in outs[qos.STEER_CMD].msgs)
+
+
+def test_stale_inputs_give_a_safe_stop_and_an_error_until_they_return(ros, setup):
+    node, pubs, outs, path = setup
+    NS = ros.now_ns()
+    _send(ros, pubs, path, NS)
+    assert ros.spin_until(lambda: node.steps == 1 and len(outs[qos.STEER_CMD]) >= 1, 10.0)
+    held = (outs[qos.STEER_CMD].last.vector.x, outs[qos.STEER_CMD].last.vector.y)
+    # nothing for > 3 periods: speed_cmd asks for a safe stop, steer_cmd holds theta_R-beta_R
+    assert ros.spin_until(lambda: len(outs[qos.SPEED_CMD]) and outs[qos.SPEED_CMD].last.vector.z == 1.0, 3.0)
+    speed = outs[qos.SPEED_CMD].last
+    assert (speed.vector.x, speed.vector.y) == (0.0, node.cfg.safe_deceleration)
+    assert (outs[qos.STEER_CMD].last.vector.x, outs[qos.STEER_CMD].last.vector.y) == held
+    diag = outs[qos.DIAGNOSTICS]
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "stale input" in s.message
+                                      for m in diag.msgs for s in m.status), 3.0)
+    # inputs return: normal command and an OK status again
+    for k in range(5):
+        _send(ros, pubs, path, ros.now_ns())
+        ros.spin_for(0.02)
+    assert ros.spin_until(lambda: outs[qos.SPEED_CMD].last.vector.z == 0.0, 3.0)
+    assert ros.spin_until(lambda: diag.msgs[-1].status[0].message == "solving", 3.0)
+    assert node.watchdog.recoveries >= 1
