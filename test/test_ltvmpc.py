@@ -7,7 +7,7 @@ import pytest
 
 from awoisv_ros.control import MeasuredState, MpcConfig, Reference, SolveStatus, make_controller
 
-from conftest import run_ideal_loop
+from ideal_loop import run_ideal_loop
 
 LTV_FAMILY = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc")
 

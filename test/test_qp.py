@@ -6,7 +6,7 @@ from awoisv_ros.control import MeasuredState, MpcConfig, Reference
 from awoisv_ros.control.ltvmpc import LtvMpc
 from awoisv_ros.control.qp import MpcQp
 
-from conftest import run_ideal_loop
+from ideal_loop import run_ideal_loop
 
 
 def _reference(n, kappa=1 / 40, e_ref=0.2):
