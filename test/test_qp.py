@@ -41,7 +41,7 @@ def test_solution_respects_hard_constraints_and_dynamics(vehicle, frenet_model):
     assert all(c.solved for c in cmds)
     meas = MeasuredState(*states[-2], 6.0)
     cmd = cmds[-1]
-    x, u = cmd.predicted_states, ctrl._plan_u
+    x, u = cmd.predicted_states, ctrl.plan.u
     assert np.all(np.abs(u) <= cfg.input_limit + 1e-3)
     # LoSM: |C0| = |cot(theta) cos(beta)| >= M/2 (+ margin, up to the tangent linearisation error)
     c0 = np.abs(np.cos(u[:, 1]) / np.tan(np.where(u[:, 0] == 0, 1e-9, u[:, 0])))

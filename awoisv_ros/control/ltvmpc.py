@@ -43,6 +43,39 @@ def losm_tangent(beta0: float, half_width: float) -> tuple[float, float]:
     return g - slope * beta0, slope
 
 
+def project_input(u, input_limit: float, half_width: float) -> np.ndarray:
+    """Clip u = (theta_R, beta_R) into the input box |u| <= input_limit (rad) and the exact LoSM
+    set |C0| >= half_width (m)."""
+    beta_r = float(np.clip(u[1], -input_limit, input_limit))
+    theta_max = float(losm_theta_limit(beta_r, half_width))
+    return np.array([float(np.clip(u[0], -theta_max, theta_max)), beta_r])
+
+
+class FallbackPlan:
+    """The last good plan, replayed shifted in time after solver failures, for at most
+    `max_steps` consecutive control steps."""
+
+    def __init__(self, max_steps: int):
+        self.max_steps = max_steps
+        self.clear()
+
+    def clear(self) -> None:
+        self.u: np.ndarray | None = None   # (N, 2) inputs
+        self.x: np.ndarray | None = None   # (N+1, 5) predicted states, absolute s
+        self.steps = 0
+
+    def store(self, u: np.ndarray, x: np.ndarray) -> None:
+        self.u, self.x, self.steps = u.copy(), x.copy(), 0
+
+    def next(self, control_period: float, mpc_period: float):
+        """(input, remaining predicted states) at the elapsed time, or None when exhausted."""
+        if self.u is None or self.steps >= self.max_steps:
+            return None
+        self.steps += 1
+        k = min(int(self.steps * control_period / mpc_period), len(self.u) - 1)
+        return self.u[k], self.x[k:]
+
+
 class LtvMpc:
     """Nominal LTVMPC (paper Sec. 4.2) with the Frenet model of SPEC.md."""
 
@@ -69,9 +102,7 @@ class LtvMpc:
         self.u_applied = np.zeros(2)
         self.wheel_angles = np.zeros(self.vehicle.n_wheels)
         self._speed = 0.0
-        self._plan_u: np.ndarray | None = None
-        self._plan_x: np.ndarray | None = None
-        self._fallback_steps = 0
+        self.plan = FallbackPlan(self.cfg.max_fallback_steps)
 
     # ---- hooks for the tube variants ------------------------------------------------------------
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
@@ -147,11 +178,10 @@ class LtvMpc:
         if sol.ok:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
             predicted = sol.x + np.eye(NX)[S] * s0
-            self._plan_u, self._plan_x = sol.u.copy(), predicted
-            self._fallback_steps = 0
+            self.plan.store(sol.u, predicted)
             u_nominal, reason = sol.u[0], ""
         else:
-            plan = self._shifted_plan()
+            plan = self.plan.next(cfg.control_period, cfg.mpc_period)
             if plan is None:
                 return self._safe_command(f"solver: {sol.status}; no previous plan to fall back on",
                                           SolveStatus.SAFE_STOP, t0, sol)
@@ -177,19 +207,7 @@ class LtvMpc:
         return x
 
     def _project(self, u) -> np.ndarray:
-        """Clip u into the input box and the exact LoSM set (|C0| >= M/2 + margin)."""
-        lim = self.cfg.input_limit
-        beta_r = float(np.clip(u[1], -lim, lim))
-        theta_max = float(losm_theta_limit(beta_r, self._losm_h))
-        return np.array([float(np.clip(u[0], -theta_max, theta_max)), beta_r])
-
-    def _shifted_plan(self):
-        if self._plan_u is None or self._fallback_steps >= self.cfg.max_fallback_steps:
-            return None
-        self._fallback_steps += 1
-        elapsed = self._fallback_steps * self.cfg.control_period
-        k = min(int(elapsed / self.cfg.mpc_period), self.n - 1)
-        return self._plan_u[k], self._plan_x[k:]
+        return project_input(u, self.cfg.input_limit, self._losm_h)
 
     def _emit(self, u, status, sol, t0, reason, predicted) -> Command:
         delta = kinematics.wheel_angles_unchecked(u[0], u[1], self._wheel_pos, previous=self.wheel_angles)

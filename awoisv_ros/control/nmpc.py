@@ -33,7 +33,7 @@ import numpy as np
 from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
 from .config import MpcConfig
-from .ltvmpc import losm_theta_limit
+from .ltvmpc import FallbackPlan, project_input
 from .prediction_model import NP, NU, NX, FrenetModel, frenet_rhs_expr
 from .types import Command, MeasuredState, SolveStatus, validate_inputs
 
@@ -207,9 +207,7 @@ class Nmpc:
         """Forget the previous plan, input and warm start (start of a run)."""
         self.u_applied = np.zeros(2)
         self.wheel_angles = np.zeros(self.vehicle.n_wheels)
-        self._plan_u: np.ndarray | None = None
-        self._plan_x: np.ndarray | None = None
-        self._fallback_steps = 0
+        self.plan = FallbackPlan(self.cfg.max_fallback_steps)
         self._guess: np.ndarray | None = None     # last good primal solution z
         self._duals: tuple | None = None          # (lam_g, lam_x) of that solution, if usable
         self._since_guess = 0                     # control steps since that solution
@@ -217,7 +215,7 @@ class Nmpc:
     @property
     def planned_inputs(self) -> np.ndarray | None:
         """Inputs (N, NU) of the last successful solve, or None."""
-        return None if self._plan_u is None else self._plan_u.copy()
+        return None if self.plan.u is None else self.plan.u.copy()
 
     # ---- main step -------------------------------------------------------------------------------
     def step(self, meas: MeasuredState, ref) -> Command:
@@ -235,11 +233,10 @@ class Nmpc:
         sol = self._solve(meas.as_array(), params)
         if sol.ok:
             status = SolveStatus.SOLVED if sol.accurate else SolveStatus.SOLVED_INACCURATE
-            self._plan_u, self._plan_x = sol.u.copy(), sol.x.copy()
-            self._fallback_steps = 0
+            self.plan.store(sol.u, sol.x)
             u_nominal, reason, predicted = sol.u[0], "", sol.x
         else:
-            plan = self._shifted_plan()
+            plan = self.plan.next(self.cfg.control_period, self.cfg.mpc_period)
             if plan is None:
                 return self._safe_command(f"solver: {sol.status}; no previous plan to fall back on",
                                           SolveStatus.SAFE_STOP, t0, sol)
@@ -365,20 +362,7 @@ class Nmpc:
 
     # ---- helpers ---------------------------------------------------------------------------------
     def _project(self, u) -> np.ndarray:
-        """Clip u into the input box and the exact LoSM set (|C0| >= M/2 + margin)."""
-        lim = self.cfg.input_limit
-        beta_r = float(np.clip(u[1], -lim, lim))
-        theta_max = float(losm_theta_limit(beta_r, self._losm_h))
-        return np.array([float(np.clip(u[0], -theta_max, theta_max)), beta_r])
-
-    def _shifted_plan(self):
-        """(input, predicted states) of the last good plan at the elapsed time, or None."""
-        if self._plan_u is None or self._fallback_steps >= self.cfg.max_fallback_steps:
-            return None
-        self._fallback_steps += 1
-        elapsed = self._fallback_steps * self.cfg.control_period
-        k = min(int(elapsed / self.cfg.mpc_period), self.n - 1)
-        return self._plan_u[k], self._plan_x
+        return project_input(u, self.cfg.input_limit, self._losm_h)
 
     def _safe_command(self, reason, status, t0, sol: NlpOutcome | None = None) -> Command:
         """Hold the last wheel angles and ask for deceleration to standstill."""
