@@ -68,6 +68,7 @@ plant_simulator:
                       /awoisv/speed_cmd, /awoisv/wheel_cmd]
     min_odom_subscribers: 1                  # [-] subscribers /odom needs before the run starts
     min_clock_subscribers: 0                 # [-] sim mode: subscribers /clock needs before the run starts (the sim-time nodes)
+    min_ground_truth_subscribers: 0          # [-] subscribers /awoisv/ground_truth needs before the run starts (the recorder, so the bag holds the truth from the first period)
     settle_time: 0.5                         # [s (wall)] extra wait after the graph is complete (endpoint matching)
     publish_ground_truth: true               # [-] also publish the noise-free state on /awoisv/ground_truth
     frame_id: odom                           # [-] frame of /odom

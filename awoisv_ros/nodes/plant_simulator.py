@@ -76,6 +76,8 @@ PARAMS = (
     Param("min_odom_subscribers", 1, "-", "subscribers /odom needs before the run starts", non_negative, ">= 0"),
     Param("min_clock_subscribers", 0, "-", "sim mode: subscribers /clock needs before the run starts (the "
           "sim-time nodes)", non_negative, ">= 0"),
+    Param("min_ground_truth_subscribers", 0, "-", "subscribers /awoisv/ground_truth needs before the run "
+          "starts (the recorder, so the bag holds the truth from the first period)", non_negative, ">= 0"),
     Param("settle_time", 0.5, "s (wall)", "extra wait after the graph is complete (endpoint matching)",
           non_negative, ">= 0"),
     Param("publish_ground_truth", True, "-", "also publish the noise-free state on /awoisv/ground_truth"),
@@ -246,7 +248,10 @@ class PlantSimulatorNode(Node):
         topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0
                         for t in self.p["wait_for_topics"])
         clock_ok = self.clock_pub is None or self.clock_pub.get_subscription_count() >= self.p["min_clock_subscribers"]
-        return topics_ok and clock_ok and self.odom_pub.get_subscription_count() >= self.p["min_odom_subscribers"]
+        truth_ok = self.truth_pub is None or \
+            self.truth_pub.get_subscription_count() >= self.p["min_ground_truth_subscribers"]
+        return topics_ok and clock_ok and truth_ok and \
+            self.odom_pub.get_subscription_count() >= self.p["min_odom_subscribers"]
 
     def _wait_ready(self) -> None:
         if self.p["startup_timeout"] == 0:

@@ -66,7 +66,7 @@ def test_hil_run_finishes_cleanly(case3_runs):
     assert hil.plant["missed_periods"] == 0 and hil.plant["timeouts"] == 0
     assert hil.plant["bad_checksum"] == hil.plant["bad_counter"] == 0
     run = read_run(hil.bag)
-    for topic in ("/odom", "/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
+    for topic in ("/odom", "/awoisv/ground_truth", "/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
                   "/awoisv/wheel_cmd", "/awoisv/mpc_status", "/clock"):
         assert run.counts.get(topic, 0) >= DURATION / 0.02, topic
     assert run.counts["/awoisv/reference_path"] == 1
@@ -76,6 +76,7 @@ def test_hil_run_finishes_cleanly(case3_runs):
 def test_hil_case3_agrees_with_the_offline_closed_loop(case3_runs):
     hil, offline = case3_runs
     m_hil, m_off = hil.metrics, offline.metrics
+    assert m_hil["error_source"] == "ground_truth"  # errors from the true state, as offline
     assert m_hil["samples"] == m_off["samples"] == round(DURATION / 0.02)
     for key in ("lateral_error_median_m", "lateral_error_rms_m", "lateral_error_max_m",
                 "heading_error_median_deg", "heading_error_rms_deg", "heading_error_max_deg",
