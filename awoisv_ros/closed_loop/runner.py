@@ -47,11 +47,6 @@ class ClosedLoopResult:
                 fh.write(",".join(f"{c[i]:.6g}" for c in cols) + f",{self.statuses[i]}\n")
 
 
-def _measured_frenet(path, state, s_hint):
-    s, d, e_psi = path.frenet_state(state.x, state.y, state.psi, s_hint)
-    return s, d, e_psi
-
-
 def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
              mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
              duration: float | None = None, progress: bool = True) -> ClosedLoopResult:
@@ -65,8 +60,7 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
     path, profile = scenario.path, scenario.speed_profile
     x0, y0, psi0 = scenario.initial_pose()
     v0 = scenario.initial.v
-    beta0 = 0.0
-    plant.reset(x=x0, y=y0, psi=psi0, vx=v0 * math.cos(beta0), vy=v0 * math.sin(beta0))
+    plant.reset(x=x0, y=y0, psi=psi0, vx=v0)
     dt, t_mpc, n = cfg.control_period, cfg.mpc_period, cfg.horizon
     t_end = scenario.max_time if duration is None else min(duration, scenario.max_time)
     steps = int(math.ceil(t_end / dt))
@@ -80,7 +74,7 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
         if scenario.finished(s_true, true.t):
             break
         meas = plant.measure()
-        s_meas, d_meas, e_meas = _measured_frenet(path, meas, s_meas)
+        s_meas, d_meas, e_meas = path.frenet_state(meas.x, meas.y, meas.psi, s_meas)
         v_meas = meas.v
         ref = path.horizon(s_meas, horizon_speed(v_meas), t_mpc, n)
         cmd = ctrl.step(MeasuredState(s_meas, d_meas, e_meas, meas.beta, meas.r, v_meas), ref)

@@ -11,7 +11,6 @@ E = (1 - alpha)^-1 sum_{i<s} |A_e^i| w (elementwise |.|), an outer bound of the 
 """
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -143,22 +142,3 @@ def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=DEFAU
         gains.append(k)
     return TubeTable(speeds, np.array(rows), np.array(gains), np.concatenate([[0.0], w]),
                      gain_fingerprint(cfg, vehicle))
-
-
-def main(argv=None) -> int:
-    """CLI: regenerate awoisv_ros/data/tube_table.json."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--disturbance", type=float, nargs=4, required=True,
-                    metavar=("D", "E_PSI", "BETA", "R"), help="per-control-step bound (m, rad, rad, rad/s)")
-    ap.add_argument("--out", type=Path, default=TUBE_TABLE_FILE)
-    args = ap.parse_args(argv)
-    table = synthesize(VehicleParams.default(), MpcConfig.from_yaml(), args.disturbance)
-    table.save(args.out)
-    for v, h in zip(table.speeds, table.half_widths):
-        print(f"v = {v:5.1f} m/s  E half-widths d {h[1]:.4f} m  e_psi {h[2]:.4f} rad  "
-              f"beta {h[3]:.4f} rad  r {h[4]:.4f} rad/s")
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
