@@ -3,16 +3,16 @@ import numpy as np
 import pytest
 
 from awoisv_ros.control import MpcConfig
-from awoisv_ros.control.tube import (TubeTable, error_model, feedback_gain, rpi_box, spectral_radius,
-                                     synthesize)
+from awoisv_ros.control.tube import (TubeTable, error_model, feedback_gain, paper_gain, rpi_box,
+                                     spectral_radius, synthesize)
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0, 5.0, 8.0, 10.0])
 def test_paper_gain_unstable_with_its_sign_and_schur_negated(frenet_model, speed):
     cfg = MpcConfig()
-    k_paper = cfg.k_e_matrix
+    k_paper = -paper_gain(cfg)  # u = u_bar + K_e e, Table 3 as printed
     ad, bd = error_model(frenet_model, speed, cfg.control_period)
-    assert spectral_radius(ad, bd, k_paper) > 1.0          # u = u_bar + K_e e, Table 3 as printed
+    assert spectral_radius(ad, bd, k_paper) > 1.0
     assert spectral_radius(ad, bd, -k_paper) < 1.0         # what 'paper' uses
     ad_mpc, bd_mpc = error_model(frenet_model, speed, cfg.mpc_period)
     assert spectral_radius(ad_mpc, bd_mpc, k_paper) > 1.0  # also unstable at T_mpc
@@ -32,7 +32,7 @@ def test_rpi_box_contains_simulated_error_trajectories(frenet_model):
     cfg = MpcConfig()
     k = feedback_gain(cfg, frenet_model)
     ad, bd = error_model(frenet_model, 5.0, cfg.control_period)
-    a_e = (ad + bd @ k)[1:, 1:]
+    a_e = (ad + bd @ k)[1:5, 1:5]
     w = np.array([0.002, 0.001, 0.002, 0.002])
     h = rpi_box(a_e, w)
     rng = np.random.default_rng(0)
@@ -73,3 +73,39 @@ def test_reverse_gain_is_stabilising_and_differs_from_forward(frenet_model):
     assert spectral_radius(ad, bd, k_rev) < 1.0
     assert spectral_radius(ad, bd, k_fwd) > spectral_radius(ad, bd, k_rev)
     assert np.sign(k_rev[1, 1]) == -np.sign(k_fwd[1, 1])  # d -> beta_R feedback flips in reverse
+
+
+@pytest.mark.parametrize("speed", [-2.0, 1.0, 5.0, 8.0])
+def test_integral_gain_closes_the_integrators_and_is_schur(frenet_model, speed):
+    plain = MpcConfig()
+    integral = MpcConfig(feedback_integral_weight=(20.0, 20.0))
+    k0, k = feedback_gain(plain, frenet_model, speed), feedback_gain(integral, frenet_model, speed)
+    assert np.all(k0[:, 5:] == 0.0)               # off by default: the paper's plain tube
+    assert np.any(np.abs(k[:, 5:]) > 1e-3)        # on: the integrals are fed back
+    ad, bd = error_model(frenet_model, speed, integral.control_period)
+    assert spectral_radius(ad, bd, k) < 1.0       # includes the two integrator modes
+
+
+def test_integral_feedback_removes_a_constant_input_offset(frenet_model):
+    """Error dynamics with a constant input disturbance (the plant needing other inputs than the
+    nominal model): the plain gain leaves a steady d and e_psi offset, the integral gain none."""
+    cfg_i = MpcConfig(feedback_integral_weight=(20.0, 20.0))
+    ad, bd = error_model(frenet_model, 5.0, cfg_i.control_period)
+    offset = np.array([0.01, -0.01])  # rad on (theta_R, beta_R)
+    finals = {}
+    for name, cfg in (("plain", MpcConfig()), ("integral", cfg_i)):
+        k = feedback_gain(cfg, frenet_model, 5.0)
+        x = np.zeros(7)
+        for _ in range(20000):  # 400 s at 50 Hz
+            x = (ad + bd @ k) @ x + bd @ offset
+            x[0] = 0.0
+        finals[name] = x
+    assert abs(finals["plain"][1]) > 1e-3 or abs(finals["plain"][2]) > 1e-3
+    assert abs(finals["integral"][1]) < 1e-6 and abs(finals["integral"][2]) < 1e-6
+
+
+def test_integral_table_has_integrator_half_widths(vehicle):
+    table = synthesize(vehicle, MpcConfig(feedback_integral_weight=(20.0, 20.0)), [0.002, 0.001, 0.002, 0.002],
+                       speeds=[1.0, 5.0])
+    assert table.gains.shape == (2, 2, 7) and table.half_widths.shape == (2, 7)
+    assert np.all(table.half_widths[:, 5:] > 0.0)

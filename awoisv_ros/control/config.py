@@ -10,7 +10,7 @@ import yaml
 
 DEFAULT_MPC_FILE = Path(__file__).resolve().parents[2] / "config" / "mpc.yaml"
 CONTROLLER_NAMES = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc")
-_VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
+_VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5, "feedback_integral_weight": 2,
                  "kalman_process_var": 5, "kalman_measurement_var": 5, "hysteresis": 5}
 
 
@@ -42,11 +42,13 @@ class MpcConfig:
     osqp_time_limit: float = 0.0
     feedback_gain: str = "lqr"
     feedback_input_weight: float = 300.0
+    feedback_integral_weight: tuple = (2.0, 0.0)
+    integral_limit: float = 0.1
     k_e: tuple = (0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02)
     noise_bound: tuple = (0.0, 0.075, 0.022, 0.022, 0.009)
     tube_reset_factor: float = 3.0
     max_tightening: float = 0.5
-    kalman_process_var: tuple = (1e-4,) * 5
+    kalman_process_var: tuple = (1e-3, 1e-3, 3e-4, 3e-4, 3e-4)
     kalman_measurement_var: tuple = (0.0056, 0.0056, 0.00048, 0.00048, 0.000081)
     hysteresis: tuple = (0.0, 0.01, 0.003, 0.003, 0.002)
     max_abs_d: float = 20.0

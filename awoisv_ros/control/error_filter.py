@@ -1,6 +1,7 @@
 """Tube-error filter of FT-LTVMPC: a filterpy Kalman filter on e with the hysteresis of Eq. 51.
 
-Model (paper Eqs. 49-50): e+ = A_e e + w, y = e + v, with A_e = A + B K at the control period,
+Model (paper Eqs. 49-50): e+ = A_e e + g + w, y = e + v, with A_e = A + B K_e at the control
+period and g = B K_i z the known effect of the integral feedback (zero in the paper's tube),
 Q_k = diag(kalman_process_var), R_k = diag(kalman_measurement_var), C = I. Hysteresis: component
 i of the output keeps its previous value while the filtered value moves less than epsilon_i.
 """
@@ -27,10 +28,11 @@ class FilteredError:
         self.kf.P = self._p0.copy()
         self.output = np.zeros(5)
 
-    def update(self, e: np.ndarray, a_e: np.ndarray) -> np.ndarray:
-        """Filter one error sample e (5,) with transition a_e (5, 5); returns e_hat (5,)."""
+    def update(self, e: np.ndarray, a_e: np.ndarray, drive=None) -> np.ndarray:
+        """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
+        (zero if None); returns e_hat (5,)."""
         self.kf.F = a_e
-        self.kf.predict()
+        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(5, 1), B=np.eye(5))
         self.kf.update(np.asarray(e, dtype=float).reshape(5, 1))
         filtered = self.kf.x.ravel()
         moved = np.abs(filtered - self.output) >= self.eps

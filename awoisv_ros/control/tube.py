@@ -1,13 +1,22 @@
 """Tube ingredients: error feedback gain K_e and the box outer approximation of the minimal
-robust positively invariant (mRPI) set of e+ = (A + B K_e) e + w, scheduled by speed.
+robust positively invariant (mRPI) set of the error dynamics, scheduled by speed.
 
-The tube feedback u = u_bar + K e runs at the control period (50 Hz), so the error dynamics are
-discretised at control_period, and K and E are scheduled by the signed speed. The paper's Table 3 gain makes A + B K_e unstable with the sign of
-its Eq. 48 (spectral radius 1.5-2.7 at 50 Hz, 3-18 at T_mpc); with K = -K_e it is Schur (0.93-0.98
-for 1-10 m/s): `feedback_gain='paper'` therefore uses K = -K_e. `'lqr'` solves the DARE instead.
-The s component is a pure integrator that no input affects: it is excluded (re-centred each step).
+The tube feedback u = u_bar + K [e; z] runs at the control period (50 Hz), so the error dynamics
+are discretised at control_period, and K and E are scheduled by the signed speed. The error
+vector is [s, d, e_psi, beta, r] and z = [integral of e_d dt, integral of e_psi dt] (m s, rad s):
+the integral states make the tube feedback offset-free against a constant model mismatch (the
+plant's heavier, softer-tired vehicle needs other inputs than the nominal model in a steady
+curve; without z the real state settles at an offset from the nominal one). With
+`feedback_integral_weight` = 0 the integrators are off (their gain columns are zero), which is
+the paper's plain tube. The paper's Table 3 gain makes A + B K_e unstable with the sign of its
+Eq. 48 (spectral radius 1.5-2.7 at 50 Hz, 3-18 at T_mpc); with K = -K_e it is Schur (0.93-0.98
+for 1-10 m/s): `feedback_gain='paper'` therefore uses K = -K_e (no integral part). `'lqr'` solves
+the DARE instead. The s component is a pure integrator that no input affects: it is excluded
+(re-centred each step).
 RPI box (Rakovic et al. 2005 with boxes): with W = box(w), find s with |A_e^s| w <= alpha w, then
-E = (1 - alpha)^-1 sum_{i<s} |A_e^i| w (elementwise |.|), an outer bound of the mRPI set.
+E = (1 - alpha)^-1 sum_{i<s} |A_e^i| w (elementwise |.|), an outer bound of the mRPI set. The
+integrator rows get the disturbance dt w (d, e_psi) so that the series has a convergence test on
+them too.
 """
 from __future__ import annotations
 
@@ -24,38 +33,62 @@ from .discretization import zoh
 from .prediction_model import FrenetModel
 
 TUBE_TABLE_FILE = Path(__file__).resolve().parent.parent / "data" / "tube_table.json"
-SUB = slice(1, 5)  # (d, e_psi, beta, r): the controllable part of the error
+NE = 7                  # tube error [s, d, e_psi, beta, r, z_d, z_psi]
+SUB = [1, 2, 3, 4]      # (d, e_psi, beta, r): the controllable part of the error
+INTEGRATED = [1, 2]     # d and e_psi are integrated into z
+Z = [5, 6]
 
 
 def error_model(model: FrenetModel, speed: float, dt: float):
-    """(Ad, Bd) of the straight-driving linearisation at `speed` (m/s) for a step dt (s)."""
+    """(Ad (7, 7), Bd (7, 2)) of the straight-driving linearisation at `speed` (m/s) for a step
+    dt (s), with the integrators z+ = z + dt [e_d, e_psi] appended."""
     f0, a, b = model.linearize(np.zeros(5), np.zeros(2), 0.0, speed)
-    ad, bd, _ = zoh(a[0], b[0], np.zeros(5), [dt])
-    return ad[0], bd[0]
+    ad5, bd5, _ = zoh(a[0], b[0], np.zeros(5), [dt])
+    ad, bd = np.eye(NE), np.zeros((NE, 2))
+    ad[:5, :5], bd[:5] = ad5[0], bd5[0]
+    ad[Z, INTEGRATED] = dt
+    return ad, bd
+
+
+def active_states(k: np.ndarray) -> list:
+    """Indices of the error states in the feedback loop: (d, e_psi, beta, r), plus each z_i whose
+    gain column is non-zero (an integrator without gain is not part of the loop)."""
+    return SUB + [i for i in Z if np.any(k[:, i])]
 
 
 def spectral_radius(ad, bd, k) -> float:
-    """Spectral radius of (A + B K) on the (d, e_psi, beta, r) subsystem."""
-    return float(np.max(np.abs(np.linalg.eigvals((ad + bd @ k)[SUB, SUB]))))
+    """Spectral radius of (A + B K) on the active error states."""
+    idx = active_states(k)
+    return float(np.max(np.abs(np.linalg.eigvals((ad + bd @ k)[np.ix_(idx, idx)]))))
+
+
+def paper_gain(cfg: MpcConfig) -> np.ndarray:
+    """-K_e of Table 3 as a (2, 7) gain (no integral part)."""
+    k = np.zeros((2, NE))
+    k[:, :5] = -cfg.k_e_matrix
+    return k
 
 
 def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.ndarray:
-    """K (2, 5) for u = u_bar + K e_hat at `speed` (m/s, < 0 reversing); zero s column.
+    """K (2, 7) for u = u_bar + K [e_hat; z] at `speed` (m/s, < 0 reversing); zero s column.
 
-    'lqr': DARE on the (d, e_psi, beta, r) error model at the control period, state weight
-    q_diag (floored at 1e-3), input weight r_diag x feedback_input_weight. 'paper': -K_e of
-    Table 3, which is a forward-driving gain: in reverse (where dd/dt changes sign) the DARE gain
-    is used instead.
+    'lqr': DARE on the (d, e_psi, beta, r[, z_d, z_psi]) error model at the control period, state
+    weight q_diag (floored at 1e-3) and the positive entries of feedback_integral_weight (an
+    integrator with weight 0 is off), input weight r_diag x
+    feedback_input_weight. 'paper': -K_e of Table 3, which is a forward-driving gain: in reverse
+    (where dd/dt changes sign) the DARE gain is used instead.
     """
     if cfg.feedback_gain == "paper" and speed > 0:
-        return -cfg.k_e_matrix
+        return paper_gain(cfg)
     ad, bd = error_model(model, speed, cfg.control_period)
-    q = np.diag(np.maximum(np.asarray(cfg.q_diag)[SUB], 1e-3))
+    q_int = np.asarray(cfg.feedback_integral_weight, dtype=float)
+    idx = SUB + [i for i, q_i in zip(Z, q_int) if q_i > 0]
+    q = np.diag(np.maximum(np.concatenate([np.asarray(cfg.q_diag)[SUB], q_int[q_int > 0]]), 1e-3))
     r = np.diag(cfg.r_diag) * cfg.feedback_input_weight
-    a, b = ad[SUB, SUB], bd[SUB]
+    a, b = ad[np.ix_(idx, idx)], bd[idx]
     p = solve_discrete_are(a, b, q, r)
-    k = np.zeros((2, 5))
-    k[:, SUB] = -np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
+    k = np.zeros((2, NE))
+    k[:, idx] = -np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
     return k
 
 
@@ -63,14 +96,18 @@ def gain_fingerprint(cfg: MpcConfig, vehicle: VehicleParams) -> dict:
     """The configuration the gains and tube depend on (to tell whether a stored table is current):
     the controller settings and every vehicle parameter of the prediction model."""
     return {"vehicle": {f.name: getattr(vehicle, f.name) if f.name != "axle_x" else list(vehicle.axle_x)
-                        for f in fields(vehicle)},"feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
+                        for f in fields(vehicle)},
+            "feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
+            "feedback_integral_weight": list(cfg.feedback_integral_weight),
             "q_diag": list(cfg.q_diag), "r_diag": list(cfg.r_diag), "k_e": list(cfg.k_e),
             "control_period": cfg.control_period}
 
 
-def rpi_box(a_e: np.ndarray, w: np.ndarray, alpha: float = 0.05, max_terms: int = 20000) -> np.ndarray:
+def rpi_box(a_e: np.ndarray, w: np.ndarray, alpha: float = 0.05, exact_terms: int = 5000) -> np.ndarray:
     """Half-widths of a box containing the mRPI set of e+ = a_e e + w, |w| <= w elementwise.
 
+    The series is summed term by term for `exact_terms` terms; slower modes (slow integrators)
+    then continue by doubling, S_2m <= S_m + |A^m| S_m, a looser but still outer bound.
     Raises ValueError if a_e is not Schur or w has non-positive entries.
     """
     w = np.asarray(w, dtype=float)
@@ -80,28 +117,34 @@ def rpi_box(a_e: np.ndarray, w: np.ndarray, alpha: float = 0.05, max_terms: int 
         raise ValueError("rpi_box: error dynamics are not Schur stable; no bounded tube exists")
     total = np.zeros_like(w)
     power = np.eye(a_e.shape[0])
-    for _ in range(max_terms):
+    for _ in range(exact_terms):
         term = np.abs(power) @ w
         if np.all(term <= alpha * w):
             return total / (1.0 - alpha)
         total += term
         power = a_e @ power
-    raise ValueError("rpi_box: series did not converge within max_terms")
+    for _ in range(64):
+        total = total + np.abs(power) @ total
+        power = power @ power
+        if np.all(np.abs(power) @ w <= alpha * w):
+            return total / (1.0 - alpha)
+    raise ValueError("rpi_box: series did not converge")
 
 
 @dataclass(frozen=True)
 class TubeTable:
-    """Gain K(v) and RPI half-widths h(v) on [s, d, e_psi, beta, r] at a grid of signed speeds
-    (m/s), linearly interpolated in v (so the lateral gains pass through ~0 at standstill)."""
+    """Gain K(v) and RPI half-widths h(v) on [s, d, e_psi, beta, r, z_d, z_psi] at a grid of
+    signed speeds (m/s), linearly interpolated in v (so the lateral gains pass through ~0 at
+    standstill)."""
 
     speeds: np.ndarray        # (m,) ascending
-    half_widths: np.ndarray   # (m, 5)
-    gains: np.ndarray         # (m, 2, 5)
+    half_widths: np.ndarray   # (m, 7)
+    gains: np.ndarray         # (m, 2, 7)
     disturbance: np.ndarray   # (5,) per-control-step bound used
     fingerprint: dict
 
     def at(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
-        """(h (5,), K (2, 5)) at `speed`."""
+        """(h (7,), K (2, 7)) at `speed`."""
         v = float(np.clip(speed, self.speeds[0], self.speeds[-1]))
         j = int(np.clip(np.searchsorted(self.speeds, v) - 1, 0, self.speeds.size - 2))
         t = (v - self.speeds[j]) / (self.speeds[j + 1] - self.speeds[j])
@@ -136,8 +179,10 @@ def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=DEFAU
     for v in speeds:
         k = feedback_gain(cfg, model, v)
         ad, bd = error_model(model, v, cfg.control_period)
-        h = np.zeros(5)
-        h[SUB] = rpi_box((ad + bd @ k)[SUB, SUB], w)
+        idx = active_states(k)
+        w_all = np.concatenate([[0.0], w, cfg.control_period * w[:2]])
+        h = np.zeros(NE)
+        h[idx] = rpi_box((ad + bd @ k)[np.ix_(idx, idx)], w_all[idx])
         rows.append(h)
         gains.append(k)
     return TubeTable(speeds, np.array(rows), np.array(gains), np.concatenate([[0.0], w]),

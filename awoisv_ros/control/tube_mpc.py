@@ -1,8 +1,12 @@
-"""T-LTVMPC and FT-LTVMPC (paper Sec. 4.3): nominal LTVMPC plus error feedback u = u_bar + K e_hat.
+"""T-LTVMPC and FT-LTVMPC (paper Sec. 4.3): nominal LTVMPC plus error feedback
+u = u_bar + K_e e_hat + K_i z.
 
 The nominal state x_bar starts at the measurement and then follows the nominal model with the
 nominal input (control-period ZOH). e = x - x_bar is fed back raw (T-LTVMPC) or through the Kalman
-filter with hysteresis (FT-LTVMPC). The nominal problem's constraints are tightened by the RPI box
+filter with hysteresis (FT-LTVMPC). z integrates the fed-back d and e_psi errors (while
+|v| >= INTEGRATION_MIN_SPEED; anti-windup: |K_i z| <= integral_limit per input) when
+feedback_integral_weight is non-zero (tube.py); it is kept across re-centring, since the model
+mismatch it compensates persists. The nominal problem's constraints are tightened by the RPI box
 E (beta band, r, input box, LoSM bound). The s component is re-centred every step (no input acts
 on it); the whole nominal state is re-centred on the measurement when some |e_i| exceeds
 `tube_reset_factor` times (tube half-width + measurement noise bound M_e): a large disturbance or
@@ -17,9 +21,10 @@ from .config import MpcConfig
 from .error_filter import FilteredError
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
-from .tube import TUBE_TABLE_FILE, TubeTable, gain_fingerprint, synthesize
+from .tube import INTEGRATED, NE, TUBE_TABLE_FILE, Z, TubeTable, gain_fingerprint, synthesize
 
 DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
+INTEGRATION_MIN_SPEED = 0.5  # m/s, below it the lateral errors are not integrated (no lateral authority)
 
 
 def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
@@ -51,9 +56,11 @@ class TubeLtvMpc(LtvMpc):
         self.u_bar = np.zeros(2)
         self._e = np.zeros(5)
         self._e_fb = np.zeros(5)
-        self._half_widths = np.zeros(5)
+        self.z = np.zeros(2)
+        self._half_widths = np.zeros(NE)
         self._a_e = np.eye(5)
-        self.gain = np.zeros((2, 5))
+        self._drive = np.zeros(5)
+        self.gain = np.zeros((2, NE))
 
     def _filter(self, e: np.ndarray) -> np.ndarray:
         return e
@@ -67,7 +74,7 @@ class TubeLtvMpc(LtvMpc):
         if self.x_bar is not None:
             self.x_bar[0] = x_meas[0]
             e = x_meas - self.x_bar
-            allowed = self.cfg.tube_reset_factor * (h[1:] + np.asarray(self.cfg.noise_bound)[1:])
+            allowed = self.cfg.tube_reset_factor * (h[1:5] + np.asarray(self.cfg.noise_bound)[1:])
             if np.any(np.abs(e[1:]) > allowed):
                 self.x_bar = None
         if self.x_bar is None:
@@ -79,7 +86,13 @@ class TubeLtvMpc(LtvMpc):
 
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
         self._e_fb = self._filter(self._e)
-        return self.gain @ self._e_fb
+        k_i = self.gain[:, Z]
+        if abs(self._speed) >= INTEGRATION_MIN_SPEED and np.any(k_i):
+            self.z += self.cfg.control_period * self._e[INTEGRATED]
+            u_i = np.max(np.abs(k_i @ self.z))
+            if u_i > self.cfg.integral_limit:
+                self.z *= self.cfg.integral_limit / u_i
+        return self.gain @ np.concatenate([self._e_fb, self.z])
 
     def _tightening(self, losm_b: float) -> dict:
         """Pontryagin difference with the box E (and K E for inputs), each margin capped at
@@ -87,7 +100,7 @@ class TubeLtvMpc(LtvMpc):
         the tube re-centring cover the rest)."""
         h, k, cfg = self._half_widths, self.gain, self.cfg
         cap = cfg.max_tightening
-        beta_row = np.abs(np.array([0, 0, 0, 1.0, 0]) - k[1]) @ h
+        beta_row = np.abs(np.eye(NE)[3] - k[1]) @ h
         u_margin = np.minimum(np.abs(k) @ h, cap * cfg.input_limit)
         theta = np.abs(k[0]) @ h + abs(losm_b) * (np.abs(k[1]) @ h)
         return dict(beta=float(min(beta_row, cap * cfg.beta_band)), r=float(min(h[4], cap * cfg.r_max)),
@@ -100,7 +113,8 @@ class TubeLtvMpc(LtvMpc):
 
     def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
         self.u_bar = np.asarray(u_nominal, dtype=float).copy()
-        self._a_e = ad_c + bd_c @ self.gain
+        self._a_e = ad_c + bd_c @ self.gain[:, :5]
+        self._drive = bd_c @ (self.gain[:, Z] @ self.z)   # the integral input's effect on e
         self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
 
     def _tube_info(self):
@@ -123,4 +137,4 @@ class FilteredTubeLtvMpc(TubeLtvMpc):
         self.error_filter.reset()
 
     def _filter(self, e: np.ndarray) -> np.ndarray:
-        return self.error_filter.update(e, self._a_e)
+        return self.error_filter.update(e, self._a_e, self._drive)

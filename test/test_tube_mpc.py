@@ -1,0 +1,55 @@
+"""T-LTVMPC / FT-LTVMPC specifics: integral action against a constant model mismatch, its
+anti-windup, and its standstill freeze."""
+import numpy as np
+import pytest
+
+from awoisv_ros.control import MpcConfig, make_controller
+from awoisv_ros.control.tube import Z
+
+from ideal_loop import run_ideal_loop
+
+PLAIN = MpcConfig.from_yaml(feedback_integral_weight=(0.0, 0.0))
+INTEGRAL = MpcConfig.from_yaml()
+
+
+class InputOffsetModel:
+    """The controller's Frenet model driven with (theta_R, beta_R) + offset: a plant that needs
+    other inputs than the controller believes, for the same motion."""
+
+    def __init__(self, model, offset):
+        self.model, self.offset = model, np.asarray(offset, dtype=float)
+
+    def f(self, x, u, kappa, v):
+        return self.model.f(x, np.asarray(u) + self.offset, kappa, v)
+
+
+def _zero(s):
+    return np.zeros_like(np.asarray(s, dtype=float))
+
+
+@pytest.mark.parametrize("name", ["t-ltvmpc", "ft-ltvmpc"])
+def test_integral_action_removes_the_lateral_offset_of_a_mismatched_plant(vehicle, frenet_model, name):
+    plant = InputOffsetModel(frenet_model, [0.0, 0.03])  # 1.7 deg of crab the controller does not know
+    offsets = {}
+    for label, cfg in (("plain", PLAIN), ("integral", INTEGRAL)):
+        states, cmds = run_ideal_loop(make_controller(name, vehicle, cfg), plant, 1500, 5.0, _zero, _zero,
+                                      [0.0, 0.0, 0.0, 0.0, 0.0])
+        offsets[label] = np.abs(states[-250:, 1]).mean()   # last 5 s
+        assert all(c.solved for c in cmds)
+    assert offsets["plain"] > 0.02                           # m: the plain tube settles off the path
+    assert offsets["integral"] < 0.25 * offsets["plain"]
+
+
+def test_integral_windup_is_limited(vehicle, frenet_model):
+    cfg = MpcConfig.from_yaml(integral_limit=0.02)
+    ctrl = make_controller("t-ltvmpc", vehicle, cfg)
+    plant = InputOffsetModel(frenet_model, [0.0, 0.3])      # more than the limit can compensate
+    run_ideal_loop(ctrl, plant, 300, 5.0, _zero, _zero, [0.0, 0.0, 0.0, 0.0, 0.0])
+    assert np.max(np.abs(ctrl.gain[:, Z] @ ctrl.z)) <= 0.02 + 1e-12
+    assert np.any(ctrl.z != 0.0)
+
+
+def test_no_integration_at_standstill(vehicle, frenet_model):
+    ctrl = make_controller("t-ltvmpc", vehicle, INTEGRAL)
+    run_ideal_loop(ctrl, frenet_model, 50, 0.0, _zero, _zero, [0.0, 0.3, 0.05, 0.0, 0.0])
+    assert np.all(ctrl.z == 0.0)
