@@ -27,8 +27,9 @@ mpc_solver:
     # tube (T-LTVMPC, FT-LTVMPC)
     feedback_gain: lqr             # lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3
     feedback_input_weight: 300.0   # -, LQR input weight = r_diag x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)
-    feedback_integral_weight: [2.0, 0.0]   # LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no integral action)
+    feedback_integral_weight: [10.0, 0.0]  # LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no integral action)
     integral_limit: 0.1            # rad, anti-windup: |K_i z| per input at most this
+    integral_leak_time: 2.0        # s, time constant of the integrators' leak (0 = pure integrators)
     k_e: [0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02]  # 2x5 row-major, Table 3
     noise_bound: [0.0, 0.075, 0.022, 0.022, 0.009]   # M_e: disturbance box on [s, d, e_psi, beta, r]
     tube_reset_factor: 3.0         # re-centre the nominal state when |e_i| > factor * tube half-width

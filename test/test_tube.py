@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from awoisv_ros.control import MpcConfig
-from awoisv_ros.control.tube import (TubeTable, error_model, feedback_gain, paper_gain, rpi_box,
+from awoisv_ros.control.tube import (TubeTable, active_states, error_model, feedback_gain, paper_gain, rpi_box,
                                      spectral_radius, synthesize)
 
 
@@ -29,15 +29,17 @@ def test_lqr_gain_is_schur_over_the_speed_range(frenet_model, weight):
 
 
 def test_rpi_box_contains_simulated_error_trajectories(frenet_model):
-    cfg = MpcConfig()
+    cfg = MpcConfig()  # default gain: with the leaky d integrator
     k = feedback_gain(cfg, frenet_model)
-    ad, bd = error_model(frenet_model, 5.0, cfg.control_period)
-    a_e = (ad + bd @ k)[1:5, 1:5]
-    w = np.array([0.002, 0.001, 0.002, 0.002])
+    ad, bd = error_model(frenet_model, 5.0, cfg.control_period, cfg.integral_leak_time)
+    idx = active_states(k)
+    assert idx == [1, 2, 3, 4, 5]
+    a_e = (ad + bd @ k)[np.ix_(idx, idx)]
+    w = np.array([0.002, 0.001, 0.002, 0.002, 0.002 * cfg.control_period])
     h = rpi_box(a_e, w)
     rng = np.random.default_rng(0)
-    e = np.zeros((200, 4))
-    worst = np.zeros(4)
+    e = np.zeros((200, 5))
+    worst = np.zeros(5)
     for _ in range(3000):
         e = e @ a_e.T + rng.choice([-1.0, 1.0], size=e.shape) * w  # extreme-point disturbances
         worst = np.maximum(worst, np.abs(e).max(axis=0))
@@ -77,31 +79,35 @@ def test_reverse_gain_is_stabilising_and_differs_from_forward(frenet_model):
 
 @pytest.mark.parametrize("speed", [-2.0, 1.0, 5.0, 8.0])
 def test_integral_gain_closes_the_integrators_and_is_schur(frenet_model, speed):
-    plain = MpcConfig()
+    plain = MpcConfig(feedback_integral_weight=(0.0, 0.0))
     integral = MpcConfig(feedback_integral_weight=(20.0, 20.0))
     k0, k = feedback_gain(plain, frenet_model, speed), feedback_gain(integral, frenet_model, speed)
-    assert np.all(k0[:, 5:] == 0.0)               # off by default: the paper's plain tube
+    assert np.all(k0[:, 5:] == 0.0)               # weight 0: the paper's plain tube
     assert np.any(np.abs(k[:, 5:]) > 1e-3)        # on: the integrals are fed back
-    ad, bd = error_model(frenet_model, speed, integral.control_period)
+    ad, bd = error_model(frenet_model, speed, integral.control_period, integral.integral_leak_time)
     assert spectral_radius(ad, bd, k) < 1.0       # includes the two integrator modes
 
 
 def test_integral_feedback_removes_a_constant_input_offset(frenet_model):
     """Error dynamics with a constant input disturbance (the plant needing other inputs than the
-    nominal model): the plain gain leaves a steady d and e_psi offset, the integral gain none."""
-    cfg_i = MpcConfig(feedback_integral_weight=(20.0, 20.0))
-    ad, bd = error_model(frenet_model, 5.0, cfg_i.control_period)
+    nominal model): the plain gain leaves a steady d and e_psi offset, pure integrators none, and
+    leaky integrators (the default) a smaller d offset than the plain gain."""
     offset = np.array([0.01, -0.01])  # rad on (theta_R, beta_R)
+    configs = {"plain": MpcConfig(feedback_integral_weight=(0.0, 0.0)),
+               "pure": MpcConfig(feedback_integral_weight=(20.0, 20.0), integral_leak_time=0.0),
+               "leaky": MpcConfig(feedback_integral_weight=(10.0, 0.0), integral_leak_time=2.0)}
     finals = {}
-    for name, cfg in (("plain", MpcConfig()), ("integral", cfg_i)):
+    for name, cfg in configs.items():
         k = feedback_gain(cfg, frenet_model, 5.0)
+        ad, bd = error_model(frenet_model, 5.0, cfg.control_period, cfg.integral_leak_time)
         x = np.zeros(7)
         for _ in range(20000):  # 400 s at 50 Hz
             x = (ad + bd @ k) @ x + bd @ offset
             x[0] = 0.0
         finals[name] = x
     assert abs(finals["plain"][1]) > 1e-3 or abs(finals["plain"][2]) > 1e-3
-    assert abs(finals["integral"][1]) < 1e-6 and abs(finals["integral"][2]) < 1e-6
+    assert abs(finals["pure"][1]) < 1e-6 and abs(finals["pure"][2]) < 1e-6
+    assert abs(finals["leaky"][1]) < 0.5 * abs(finals["plain"][1])
 
 
 def test_integral_table_has_integrator_half_widths(vehicle):

@@ -9,7 +9,8 @@ from awoisv_ros.control.tube import Z
 from ideal_loop import run_ideal_loop
 
 PLAIN = MpcConfig.from_yaml(feedback_integral_weight=(0.0, 0.0))
-INTEGRAL = MpcConfig.from_yaml()
+INTEGRAL = MpcConfig.from_yaml()                          # the default: leaky d integrator
+PURE = MpcConfig.from_yaml(integral_leak_time=0.0)        # pure d integrator
 
 
 class InputOffsetModel:
@@ -28,16 +29,17 @@ def _zero(s):
 
 
 @pytest.mark.parametrize("name", ["t-ltvmpc", "ft-ltvmpc"])
-def test_integral_action_removes_the_lateral_offset_of_a_mismatched_plant(vehicle, frenet_model, name):
+def test_integral_action_reduces_the_lateral_offset_of_a_mismatched_plant(vehicle, frenet_model, name):
     plant = InputOffsetModel(frenet_model, [0.0, 0.03])  # 1.7 deg of crab the controller does not know
     offsets = {}
-    for label, cfg in (("plain", PLAIN), ("integral", INTEGRAL)):
-        states, cmds = run_ideal_loop(make_controller(name, vehicle, cfg), plant, 1500, 5.0, _zero, _zero,
+    for label, cfg in (("plain", PLAIN), ("leaky", INTEGRAL), ("pure", PURE)):
+        states, cmds = run_ideal_loop(make_controller(name, vehicle, cfg), plant, 1200, 5.0, _zero, _zero,
                                       [0.0, 0.0, 0.0, 0.0, 0.0])
         offsets[label] = np.abs(states[-250:, 1]).mean()   # last 5 s
         assert all(c.solved for c in cmds)
-    assert offsets["plain"] > 0.02                           # m: the plain tube settles off the path
-    assert offsets["integral"] < 0.25 * offsets["plain"]
+    assert offsets["plain"] > 0.1                            # m: the plain tube settles off the path
+    assert offsets["pure"] < 0.05 * offsets["plain"]         # a pure integrator removes it (here: within 24 s)
+    assert offsets["leaky"] < 0.7 * offsets["plain"]         # the leaky one reduces it
 
 
 def test_integral_windup_is_limited(vehicle, frenet_model):

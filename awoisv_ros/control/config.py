@@ -42,8 +42,9 @@ class MpcConfig:
     osqp_time_limit: float = 0.0
     feedback_gain: str = "lqr"
     feedback_input_weight: float = 300.0
-    feedback_integral_weight: tuple = (2.0, 0.0)
+    feedback_integral_weight: tuple = (10.0, 0.0)
     integral_limit: float = 0.1
+    integral_leak_time: float = 2.0
     k_e: tuple = (0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02)
     noise_bound: tuple = (0.0, 0.075, 0.022, 0.022, 0.009)
     tube_reset_factor: float = 3.0

@@ -39,13 +39,19 @@ INTEGRATED = [1, 2]     # d and e_psi are integrated into z
 Z = [5, 6]
 
 
-def error_model(model: FrenetModel, speed: float, dt: float):
+def integrator_decay(dt: float, leak_time: float) -> float:
+    """Per-step factor of the (leaky) integrators: z+ = decay z + dt e; 1 for leak_time 0."""
+    return 1.0 - dt / leak_time if leak_time > 0 else 1.0
+
+
+def error_model(model: FrenetModel, speed: float, dt: float, leak_time: float = 0.0):
     """(Ad (7, 7), Bd (7, 2)) of the straight-driving linearisation at `speed` (m/s) for a step
-    dt (s), with the integrators z+ = z + dt [e_d, e_psi] appended."""
+    dt (s), with the integrators z+ = decay z + dt [e_d, e_psi] appended (leak_time in s)."""
     f0, a, b = model.linearize(np.zeros(5), np.zeros(2), 0.0, speed)
     ad5, bd5, _ = zoh(a[0], b[0], np.zeros(5), [dt])
     ad, bd = np.eye(NE), np.zeros((NE, 2))
     ad[:5, :5], bd[:5] = ad5[0], bd5[0]
+    ad[Z, Z] = integrator_decay(dt, leak_time)
     ad[Z, INTEGRATED] = dt
     return ad, bd
 
@@ -80,7 +86,7 @@ def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.
     """
     if cfg.feedback_gain == "paper" and speed > 0:
         return paper_gain(cfg)
-    ad, bd = error_model(model, speed, cfg.control_period)
+    ad, bd = error_model(model, speed, cfg.control_period, cfg.integral_leak_time)
     q_int = np.asarray(cfg.feedback_integral_weight, dtype=float)
     idx = SUB + [i for i, q_i in zip(Z, q_int) if q_i > 0]
     q = np.diag(np.maximum(np.concatenate([np.asarray(cfg.q_diag)[SUB], q_int[q_int > 0]]), 1e-3))
@@ -99,6 +105,7 @@ def gain_fingerprint(cfg: MpcConfig, vehicle: VehicleParams) -> dict:
                         for f in fields(vehicle)},
             "feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
             "feedback_integral_weight": list(cfg.feedback_integral_weight),
+            "integral_leak_time": cfg.integral_leak_time,
             "q_diag": list(cfg.q_diag), "r_diag": list(cfg.r_diag), "k_e": list(cfg.k_e),
             "control_period": cfg.control_period}
 
@@ -178,7 +185,7 @@ def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=DEFAU
     rows, gains = [], []
     for v in speeds:
         k = feedback_gain(cfg, model, v)
-        ad, bd = error_model(model, v, cfg.control_period)
+        ad, bd = error_model(model, v, cfg.control_period, cfg.integral_leak_time)
         idx = active_states(k)
         w_all = np.concatenate([[0.0], w, cfg.control_period * w[:2]])
         h = np.zeros(NE)

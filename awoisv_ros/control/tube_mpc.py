@@ -21,7 +21,8 @@ from .config import MpcConfig
 from .error_filter import FilteredError
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
-from .tube import INTEGRATED, NE, TUBE_TABLE_FILE, Z, TubeTable, gain_fingerprint, synthesize
+from .tube import (INTEGRATED, NE, TUBE_TABLE_FILE, Z, TubeTable, gain_fingerprint, integrator_decay,
+                   synthesize)
 
 DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
 INTEGRATION_MIN_SPEED = 0.5  # m/s, below it the lateral errors are not integrated (no lateral authority)
@@ -48,6 +49,7 @@ class TubeLtvMpc(LtvMpc):
                  model: FrenetModel | None = None, tube: TubeTable | None = None):
         super().__init__(vehicle, config, model)
         self.tube = tube or load_tube_table(vehicle, self.cfg)
+        self._decay = integrator_decay(self.cfg.control_period, self.cfg.integral_leak_time)
         self.resets = 0
 
     def reset(self) -> None:
@@ -88,7 +90,7 @@ class TubeLtvMpc(LtvMpc):
         self._e_fb = self._filter(self._e)
         k_i = self.gain[:, Z]
         if abs(self._speed) >= INTEGRATION_MIN_SPEED and np.any(k_i):
-            self.z += self.cfg.control_period * self._e[INTEGRATED]
+            self.z = self._decay * self.z + self.cfg.control_period * self._e[INTEGRATED]
             u_i = np.max(np.abs(k_i @ self.z))
             if u_i > self.cfg.integral_limit:
                 self.z *= self.cfg.integral_limit / u_i

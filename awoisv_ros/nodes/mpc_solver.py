@@ -31,7 +31,7 @@ CONTROLLER_UNITS = {
     "beta_band": "rad", "r_max": "rad/s", "steer_rate_max": "rad/s", "input_limit": "rad", "losm_margin": "m",
     "terminal_d": "m", "terminal_e_psi": "rad", "slack_quadratic": "-", "slack_linear": "-",
     "osqp_eps_abs": "-", "osqp_eps_rel": "-", "osqp_max_iter": "iterations", "accept_residual": "-",
-    "osqp_time_limit": "s", "feedback_gain": "-", "feedback_input_weight": "-", "feedback_integral_weight": "1/(m s)^2, 1/(rad s)^2", "integral_limit": "rad", "k_e": "rad/m, rad/rad, rad s/rad",
+    "osqp_time_limit": "s", "feedback_gain": "-", "feedback_input_weight": "-", "feedback_integral_weight": "1/(m s)^2, 1/(rad s)^2", "integral_limit": "rad", "integral_leak_time": "s", "k_e": "rad/m, rad/rad, rad s/rad",
     "noise_bound": "m, rad, rad/s", "tube_reset_factor": "-", "max_tightening": "-",
     "kalman_process_var": "m^2, rad^2, rad^2/s^2", "kalman_measurement_var": "m^2, rad^2, rad^2/s^2",
     "hysteresis": "m, rad, rad/s", "max_abs_d": "m", "max_abs_r": "rad/s", "max_abs_speed": "m/s",
