@@ -52,13 +52,15 @@ class ProcessGroup:
     niceness: int = 0          # nice increment of the children (< 0 needs CAP_SYS_NICE)
     procs: dict = field(default_factory=dict)
 
-    def start(self, name: str, argv: list) -> Managed:
+    def start(self, name: str, argv: list, extra_niceness: int = 0) -> Managed:
+        """Start `argv` as process `name` at nice increment niceness + extra_niceness."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log = self.log_dir / f"{name}.log"
+        niceness = self.niceness + extra_niceness
         with open(log, "wb") as fh:
             popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      env=self.env, start_new_session=True,
-                                     preexec_fn=lambda: _child_setup(self.niceness))
+                                     preexec_fn=lambda: _child_setup(niceness))
         proc = Managed(name, list(argv), log, popen)
         self.procs[name] = proc
         return proc

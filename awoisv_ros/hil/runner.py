@@ -32,6 +32,10 @@ from . import isolation
 from .processes import ProcessGroup, ShmTracker
 
 TRACKER = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
+# Real time: extra nice increments of the processes that are not the device under test. On a HIL
+# bench the vehicle model runs on its own real-time target and the logger on the host; here they
+# share two cores with the tracker, so the scheduler favours the tracker's odometry -> CAN chain.
+BACKGROUND_NICENESS = {"recorder": 10, "plant_simulator": 5}
 START_ORDER = ("recorder", *TRACKER, "plant_simulator")
 MODES = ("auto", "netns", "inprocess", "socketcan")
 
@@ -186,12 +190,14 @@ class _Monitor:
 
         self.node.create_subscription(qos.TOPICS[qos.DIAGNOSTICS].msg_class, qos.DIAGNOSTICS, on_diag,
                                       qos.RELIABLE)
-        def on_odom(msg):
+        def on_odom(msg):  # only the first one matters: then stop taking 50 Hz odometry
             if not self.odom_seen:
                 self.odom_seen, self.first_odom_wall = True, time.monotonic()
+                self.node.destroy_subscription(self._odom_sub)
 
         self.node.create_subscription(Clock, qos.CLOCK, on_clock, qos.RELIABLE)
-        self.node.create_subscription(qos.TOPICS[qos.ODOM].msg_class, qos.ODOM, on_odom, qos.HIGH_RATE)
+        self._odom_sub = self.node.create_subscription(qos.TOPICS[qos.ODOM].msg_class, qos.ODOM, on_odom,
+                                                       qos.HIGH_RATE)
         self.pub = self.node.create_publisher(qos.TOPICS[qos.DIAGNOSTICS].msg_class, qos.DIAGNOSTICS, qos.RELIABLE)
 
     def spin(self, seconds: float) -> None:
@@ -248,7 +254,8 @@ def run_hil(opts: HilOptions, log=print) -> HilResult:
     log(f"awoisv-hil: {opts.scenario} / {opts.controller}, {'real time' if opts.realtime else 'sim time'}, "
         f"isolation {mode}, ROS_DOMAIN_ID {domain}, run dir {run_dir}")
     for name, nodes in groups:
-        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]))
+        extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
+        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra)
     monitor = _Monitor(domain)
     plant_proc = next(name for name, nodes in groups if "plant_simulator" in nodes)
     deaths, killed, interrupted = [], False, False

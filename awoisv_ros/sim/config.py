@@ -22,7 +22,7 @@ _NON_NEGATIVE = ("rolling_resistance", "low_speed_damping_lon", "low_speed_dampi
 class PlantConfig:
     """Switches and parameters of TruthPlant; see config/plant.yaml and docs/plant.md."""
 
-    dt: float = 0.001                       # s, RK4 step
+    dt: float = 0.002                       # s, RK4 step
     seed: int = 0                           # -, measurement-noise seed
     steering_actuators: bool = True
     load_transfer: bool = True
