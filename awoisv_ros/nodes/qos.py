@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from . import intra_process
+
 HIGH_RATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -87,12 +89,17 @@ def recorder_qos(topic: Topic) -> QoSProfile:
 
 
 def publisher(node, name: str):
-    """Publisher of a table topic with its type and QoS."""
+    """Publisher of a table topic with its type and QoS (with in-process hand-over when the
+    topic's publisher is composed with subscribers, see intra_process.py)."""
     topic = TOPICS[name]
-    return node.create_publisher(topic.msg_class, name, topic.qos)
+    pub = node.create_publisher(topic.msg_class, name, topic.qos)
+    return intra_process.LocalPublisher(pub, name) if intra_process.is_local(name) else pub
 
 
 def subscription(node, name: str, callback):
-    """Subscription to a table topic with its type and QoS."""
+    """Subscription to a table topic with its type and QoS (in-process when its publisher is
+    composed in this process)."""
+    if intra_process.is_local(name):
+        return intra_process.subscribe(name, callback)
     topic = TOPICS[name]
     return node.create_subscription(topic.msg_class, name, callback, topic.qos)

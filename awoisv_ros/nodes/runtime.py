@@ -1,5 +1,8 @@
 """Process entry points: run one node (console scripts) or several in one executor (composition).
 
+Composed nodes hand their topics to each other in-process (intra_process.py); every message is
+still published on DDS for the other processes.
+
 SIGINT and SIGTERM are handled by rclpy (its handlers shut the context down and the spin loop
 ends); every node's `close()` then releases its resources (CAN bus, bag, simulation thread)
 before the node is destroyed, so a stopped process leaves no half-written bag and no open socket.
@@ -15,6 +18,8 @@ import sys
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from . import intra_process, qos
 
 NODE_CLASSES = {
     "path_preprocessor": "awoisv_ros.nodes.path_preprocessor:PathPreprocessorNode",
@@ -49,6 +54,7 @@ def node_class(name: str):
 def spin(names, args=None) -> int:
     """Create the named nodes in one process, spin them on one executor until shutdown."""
     rclpy.init(args=args)
+    intra_process.configure(names, qos.TOPICS.values())
     nodes = []
     code = 0
     try:
