@@ -55,6 +55,18 @@ ANGLE_TOLERANCE_RAD = 1e-9
 """Float round-off [rad] accepted beyond an angle limit; such values are snapped to it."""
 
 _COUNT_MAX = 255  # EcuStatus rejection/timeout counts saturate here
+CHECKSUM_BYTE = FRAME_LENGTH - 1
+
+
+def _check_checksum_layout(db) -> None:
+    """Every frame must carry Checksum as its last byte (frame_checksum and the encoder rely on it)."""
+    for message in db.messages:
+        sig = message.get_signal_by_name("Checksum")
+        if (sig.start, sig.length, sig.byte_order) != (8 * CHECKSUM_BYTE, 8, "little_endian"):
+            raise ValueError(f"awoisv.dbc: {message.name}.Checksum must be byte {CHECKSUM_BYTE}")
+
+
+_check_checksum_layout(DB)
 
 
 class FrameError(ValueError):
@@ -368,8 +380,10 @@ class AwoisvCodec:
     def _frame(self, spec, signals: dict) -> can.Message:
         counter = self.next_counter(spec.frame_id)
         values = {**signals, "Counter": counter, "Checksum": 0}
-        values["Checksum"] = frame_checksum(spec.frame_id, spec.encode(values))
-        data = spec.encode(values)
+        # Every signal value was range-checked by the encode_* method: cantools' own check
+        # (strict) would double the cost of the 50 Hz cycle. The checksum goes into the last byte.
+        data = bytearray(spec.encode(values, strict=False))
+        data[CHECKSUM_BYTE] = frame_checksum(spec.frame_id, data)
         self._counters[spec.frame_id] = (counter + 1) % COUNTER_MODULO
         return can.Message(
             arbitration_id=spec.frame_id, is_extended_id=False, dlc=FRAME_LENGTH, data=data
