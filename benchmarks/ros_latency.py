@@ -114,8 +114,9 @@ def main(argv=None) -> int:
     ap.add_argument("--nice", type=int, default=0,
                     help="nice increment of the node processes, e.g. -5 to favour the loop over background "
                          "load (negative values need root; CFS, not a real-time scheduler)")
-    ap.add_argument("--compose-tracker", action="store_true",
-                    help="also measure with path_preprocessor..can_bridge composed in one process")
+    ap.add_argument("--layout", choices=("separate", "composed", "both"), default="both",
+                    help="separate: every node its own process; composed: path_preprocessor..can_bridge in "
+                         "one process (in-process hand-over), recorder and plant separate; both (default)")
     argv = sys.argv[1:] if argv is None else list(argv)
     args = ap.parse_args(argv)
     if not isolation.in_private_netns() and isolation.unshare_flags() is not None:
@@ -126,9 +127,9 @@ def main(argv=None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     if args.scenario == "circuit":
         args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))
-    runs = [measure(args.duration, out.parent / "ros_latency_runs", False, args.scenario, args.nice)]
-    if args.compose_tracker:
-        runs.append(measure(args.duration, out.parent / "ros_latency_runs", True, args.scenario, args.nice))
+    layouts = {"separate": [False], "composed": [True], "both": [False, True]}[args.layout]
+    runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice)
+            for composed in layouts]
     for r in runs:
         lat = r["latency"]
         r["meets_targets"] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \

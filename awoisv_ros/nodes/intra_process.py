@@ -3,11 +3,16 @@ communication is the model).
 
 When several nodes are composed in one process (runtime.spin with more than one name), a table
 topic whose publisher node is in the process is handed over directly to the subscribers in the
-same process: `publish()` sends the message on DDS (for the recorder and every other process) and
-then calls the in-process callbacks synchronously with the same message object, so a cycle
+same process: `publish()` calls the in-process callbacks synchronously with the same message
+object and sends the message on DDS (for the recorder and every other process), so a cycle
 odometry -> Frenet state -> solver -> wheel angles -> CAN runs without a DDS round trip per hop.
 Those in-process subscribers take no DDS subscription on that topic, so they see each message
 exactly once. Callbacks must not modify the message they receive.
+
+DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) is deferred while a
+callback that came in over DDS runs: every subscription callback of a composed process runs in
+a `batch()`, and the messages its chain published go out on DDS when it returns. The in-process
+chain to the CAN frames therefore runs first.
 
 Not handed over: topics of publishers that publish from their own thread (the plant simulator's
 loop), whose callbacks would otherwise run outside the executor thread.
@@ -15,11 +20,13 @@ loop), whose callbacks would otherwise run outside the executor thread.
 from __future__ import annotations
 
 from collections import defaultdict
+from contextlib import contextmanager
 
 THREADED_PUBLISHERS = frozenset({"plant_simulator"})
 
 _local_topics: frozenset = frozenset()
 _callbacks: dict = defaultdict(list)
+_pending: list | None = None   # (rclpy publisher, message) held back while a batch is open
 
 
 def configure(node_names, topics) -> frozenset:
@@ -38,6 +45,35 @@ def configure(node_names, topics) -> frozenset:
 
 def is_local(topic: str) -> bool:
     return topic in _local_topics
+
+
+def active() -> bool:
+    """True when this process hands some topic over in-process."""
+    return bool(_local_topics)
+
+
+@contextmanager
+def batch():
+    """Hold back the DDS side of LocalPublisher.publish until the outermost batch ends."""
+    global _pending
+    if _pending is not None:
+        yield
+        return
+    _pending = []
+    try:
+        yield
+    finally:
+        pending, _pending = _pending, None
+        for publisher, msg in pending:
+            publisher.publish(msg)
+
+
+def batched(callback):
+    """`callback` run inside a batch (the wrapper of DDS subscription callbacks when active)."""
+    def run(msg):
+        with batch():
+            callback(msg)
+    return run
 
 
 def subscribe(topic: str, callback) -> "LocalSubscription":
@@ -63,9 +99,12 @@ class LocalPublisher:
         self._publisher, self._topic = publisher, topic
 
     def publish(self, msg) -> None:
-        self._publisher.publish(msg)
         for callback in tuple(_callbacks[self._topic]):
             callback(msg)
+        if _pending is not None:
+            _pending.append((self._publisher, msg))
+        else:
+            self._publisher.publish(msg)
 
     def get_subscription_count(self) -> int:
         """DDS subscribers plus the in-process ones."""

@@ -102,4 +102,6 @@ def subscription(node, name: str, callback):
     if intra_process.is_local(name):
         return intra_process.subscribe(name, callback)
     topic = TOPICS[name]
+    if intra_process.active():
+        callback = intra_process.batched(callback)
     return node.create_subscription(topic.msg_class, name, callback, topic.qos)

@@ -63,3 +63,29 @@ def test_composed_bridge_gets_each_wheel_command_once_and_dds_still_carries_it(r
         assert commanded(bridge) == n + 1            # exactly one commanded CAN cycle per command
     assert ros.spin_until(lambda: len(outside) >= 5, 5.0)
     assert len(outside) == 5
+
+
+def test_dds_side_is_held_back_until_the_outermost_batch_ends(composed):
+    class FakePublisher:
+        def __init__(self):
+            self.sent = []
+
+        def publish(self, msg):
+            self.sent.append(msg)
+
+    dds = FakePublisher()
+    pub = intra_process.LocalPublisher(dds, qos.WHEEL_CMD)
+    seen = []
+    sub = intra_process.subscribe(qos.WHEEL_CMD, lambda m: seen.append((m, len(dds.sent))))
+    try:
+        with intra_process.batch():
+            with intra_process.batch():
+                pub.publish("a")
+            pub.publish("b")
+            assert dds.sent == []                        # held back, local delivery done
+            assert seen == [("a", 0), ("b", 0)]
+        assert dds.sent == ["a", "b"]                    # in publication order
+        pub.publish("c")                                 # outside a batch: at once
+        assert dds.sent == ["a", "b", "c"] and seen[-1] == ("c", 2)
+    finally:
+        sub.destroy()
