@@ -3,10 +3,10 @@ u = u_bar + K_e e_hat + K_i z.
 
 The nominal state x_bar starts at the measurement and then follows the nominal model with the
 nominal input (control-period ZOH). e = x - x_bar is fed back raw (T-LTVMPC) or through the Kalman
-filter with hysteresis (FT-LTVMPC). z integrates the fed-back d and e_psi errors (while
-|v| >= INTEGRATION_MIN_SPEED; anti-windup: |K_i z| <= integral_limit per input) when
-feedback_integral_weight is non-zero (tube.py); it is kept across re-centring, since the model
-mismatch it compensates persists. The nominal problem's constraints are tightened by the RPI box
+filter with hysteresis (FT-LTVMPC). z is the leaky integral of the raw d and e_psi tube errors
+(while |v| >= INTEGRATION_MIN_SPEED; anti-windup: |K_i z| <= integral_limit per input), used
+where feedback_integral_weight is non-zero (tube.py); it is kept across re-centring, since the
+model mismatch it compensates persists. The nominal problem's constraints are tightened by the RPI box
 E (beta band, r, input box, LoSM bound). The s component is re-centred every step (no input acts
 on it); the whole nominal state is re-centred on the measurement when some |e_i| exceeds
 `tube_reset_factor` times (tube half-width + measurement noise bound M_e): a large disturbance or
@@ -61,6 +61,7 @@ class TubeLtvMpc(LtvMpc):
         self.z = np.zeros(2)
         self._half_widths = np.zeros(NE)
         self._a_e = np.eye(5)
+        self._bd_c = np.zeros((5, 2))
         self._drive = np.zeros(5)
         self.gain = np.zeros((2, NE))
 
@@ -94,6 +95,7 @@ class TubeLtvMpc(LtvMpc):
             u_i = np.max(np.abs(k_i @ self.z))
             if u_i > self.cfg.integral_limit:
                 self.z *= self.cfg.integral_limit / u_i
+        self._drive = self._bd_c @ (k_i @ self.z)   # the integral input's effect on the next e
         return self.gain @ np.concatenate([self._e_fb, self.z])
 
     def _tightening(self, losm_b: float) -> dict:
@@ -115,8 +117,7 @@ class TubeLtvMpc(LtvMpc):
 
     def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
         self.u_bar = np.asarray(u_nominal, dtype=float).copy()
-        self._a_e = ad_c + bd_c @ self.gain[:, :5]
-        self._drive = bd_c @ (self.gain[:, Z] @ self.z)   # the integral input's effect on e
+        self._a_e, self._bd_c = ad_c + bd_c @ self.gain[:, :5], bd_c
         self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
 
     def _tube_info(self):
