@@ -9,6 +9,9 @@ earlier: Case 3 lasts about 85 s) and reports, per control cycle computed by the
 - latency: from the /odom stamp (the plant's publication time) to the end of the DriveCmd send
   in can_bridge (median, p99, max), and the same minus the controller's step time (what the ROS
   layer itself adds: DDS hops, message conversion, CAN encoding);
+- latency from odometry-in: from the arrival of the odometry in path_preprocessor (its
+  callback, wall clock) to the same end of the CAN cycle: the tracker's own loop, without the
+  plant's publication and the DDS transport to the tracker;
 - deadline misses of the ROS loop: odometry samples answered by no controller cycle or by one
   later than the 20 ms period (from the bag and the latency log);
 - missed periods as the plant sees them: 20 ms periods in which the ECU received no complete
@@ -74,6 +77,9 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     stats_file = Path(result.run_dir) / "can_bridge_stats.json"
     can = json.loads(stats_file.read_text()) if stats_file.is_file() else {}
     latency = dict(zip(can.get("latency_stamp_ns", []), can.get("latency_ms", [])))
+    pre_file = Path(result.run_dir) / "path_preprocessor_stats.json"
+    pre = json.loads(pre_file.read_text()) if pre_file.is_file() else {}
+    received = dict(zip(pre.get("odom_stamp_ns", []), pre.get("receive_ns", [])))
     run = read_run(result.bag)
     status = run.get("/awoisv/mpc_status")
     step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
@@ -90,6 +96,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         else "one process per node", "isolation": result.mode,
         "latency": _stats([latency[s] for s in cycles]),
         "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in cycles]),
+        "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6 for s in cycles if s in received]),
         "controller_step": _stats([step_ms[s] for s in cycles]),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
@@ -98,6 +105,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
         "cpu_ms_per_period": {k: round(v / ticks * 1e3, 3) for k, v in result.cpu_s.items()},
         "load_average_1min": [round(load_before[0], 2), round(load_after[0], 2)], "cpus": os.cpu_count(),
+        "cpu_latency_request": result.cpu_latency_request,
         "niceness": niceness if os.geteuid() == 0 or niceness >= 0 else 0,
         "node_deaths": result.deaths, "run_dir": result.run_dir,
     }
@@ -131,17 +139,19 @@ def main(argv=None) -> int:
     runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice)
             for composed in layouts]
     for r in runs:
-        lat = r["latency"]
-        r["meets_targets"] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \
-            lat["p99_ms"] <= TARGETS["p99_ms"] and r["deadline_misses"] == TARGETS["missed_periods"] \
-            and r["missed_periods"] == TARGETS["missed_periods"]
+        for key, lat in (("meets_targets", r["latency"]), ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):
+            r[key] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \
+                lat["p99_ms"] <= TARGETS["p99_ms"] and r["deadline_misses"] == TARGETS["missed_periods"] \
+                and r["missed_periods"] == TARGETS["missed_periods"]
     report = {"targets": TARGETS, "runs": runs}
     out.write_text(json.dumps(report, indent=2))
     for r in runs:
-        lat, ros = r["latency"], r["latency_minus_controller_step"]
+        lat, ros, rin = r["latency"], r["latency_minus_controller_step"], r["latency_from_odometry_in"]
         print(f"{r['layout']}: latency median {lat.get('median_ms', float('nan')):.2f} ms, p99 "
               f"{lat.get('p99_ms', float('nan')):.2f} ms, max {lat.get('max_ms', float('nan')):.2f} ms "
-              f"(ROS layer without the controller step: median {ros.get('median_ms', float('nan')):.2f} ms); "
+              f"(ROS layer without the controller step: median {ros.get('median_ms', float('nan')):.2f} ms; "
+              f"from odometry-in: median {rin.get('median_ms', float('nan')):.2f}, p99 "
+              f"{rin.get('p99_ms', float('nan')):.2f} ms); CPU latency request {r['cpu_latency_request']}; "
               f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
               f"{r['missed_periods']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")

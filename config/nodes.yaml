@@ -17,6 +17,7 @@ path_preprocessor:
     path_publish_spacing: 0.5                # [m] pose spacing of /awoisv/reference_path
     search_window: 5.0                       # [m] half-width of the projection search around the previous s
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
+    stats_file: ""                           # [-] real time: write the odometry receive times (JSON) here at shutdown ('' = off)
 mpc_solver:
   ros__parameters:
     vehicle_file: ""                         # [-] vehicle YAML ('' = config/vehicle_4axle.yaml)

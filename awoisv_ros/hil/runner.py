@@ -28,7 +28,7 @@ import yaml
 from msg_bridge import DEFAULT_UDP_GROUP
 
 from ..nodes.params import MPC_FILE, NODES_FILE
-from . import isolation
+from . import isolation, pm_qos
 from .processes import ProcessGroup, ShmTracker
 
 TRACKER = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
@@ -59,6 +59,7 @@ class HilOptions:
     timeout: float | None = None
     failure_grace: float = 3.0
     niceness: int = 0                    # nice increment of the node processes (< 0 needs root)
+    low_latency: bool = True             # real time: hold a 0 us CPU wake-up latency request (needs root)
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
 
@@ -81,6 +82,7 @@ class HilResult:
     cpu_s: dict             # CPU seconds per process from the first control period to the stop
     latency: dict
     metrics: dict | None
+    cpu_latency_request: str = "off"   # real time: PM QoS wake-up latency request (hil/pm_qos.py)
 
     @property
     def ok(self) -> bool:
@@ -126,7 +128,8 @@ def overrides(opts: HilOptions, mode: str, run_dir: Path) -> dict:
             f"can={iface}", f"isolation={mode}"]
     params = {
         "path_preprocessor": {"use_sim_time": sim, "scenario": opts.scenario, "speed": float(opts.speed or 0.0),
-                              "duration": float(opts.duration or 0.0)},
+                              "duration": float(opts.duration or 0.0),
+                              "stats_file": str(run_dir / "path_preprocessor_stats.json")},
         "mpc_solver": {"use_sim_time": sim, "controller": opts.controller},
         "wheel_angles": {"use_sim_time": sim},
         "can_bridge": {"use_sim_time": sim, "can_interface": iface, "can_channel": channel,
@@ -232,7 +235,15 @@ def _raise_interrupt(signum, frame):
 
 
 def run_hil(opts: HilOptions, log=print) -> HilResult:
-    """Run one HIL scenario (see module doc); returns what happened (never raises on node faults)."""
+    """Run one HIL scenario (see module doc); returns what happened (never raises on node faults).
+    In real time the run holds a CPU wake-up latency request while it lasts (hil/pm_qos.py)."""
+    with pm_qos.low_latency(opts.realtime and opts.low_latency) as request:
+        if opts.realtime:
+            log(f"awoisv-hil: CPU wake-up latency request: {request}")
+        return _run_hil(opts, log, request)
+
+
+def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     from ..frenet import load_scenario
 
     mode = resolve_mode(opts.can)
@@ -326,7 +337,7 @@ def run_hil(opts: HilOptions, log=print) -> HilResult:
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
                        + (["interrupted"] if interrupted else []),
                        removed, sorted(shm.candidates()), plant, cpu,
-                       _latency(run_dir / "can_bridge_stats.json"), None)
+                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request)
     if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
         from ..bag.report import report
 
@@ -354,6 +365,8 @@ def main(argv=None) -> int:
     ap.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID (default 1 + pid %% 100)")
     ap.add_argument("--compose-tracker", action="store_true",
                     help="run path_preprocessor, mpc_solver, wheel_angles, can_bridge in one process")
+    ap.add_argument("--no-low-latency", action="store_true",
+                    help="real time: do not request low CPU wake-up latency (/dev/cpu_dma_latency)")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true")
     args = ap.parse_args(argv)
@@ -362,7 +375,7 @@ def main(argv=None) -> int:
     opts = HilOptions(scenario=args.scenario, controller=args.controller, speed=args.speed, duration=args.duration,
                       realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
                       domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
-                      timeout=args.timeout)
+                      timeout=args.timeout, low_latency=not args.no_low_latency)
     try:
         result = run_hil(opts)
     except ValueError as exc:

@@ -7,6 +7,10 @@ N+1 MPC stages, stamped with the odometry stamp (so downstream nodes pair them e
 """
 from __future__ import annotations
 
+import json
+import time
+from pathlib import Path as FilePath
+
 import numpy as np
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
@@ -40,6 +44,7 @@ PARAMS = (
     Param("search_window", 5.0, "m", "half-width of the projection search around the previous s",
           positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+    Param("stats_file", "", "-", "real time: write the odometry receive times (JSON) here at shutdown ('' = off)"),
 )
 
 
@@ -53,6 +58,8 @@ class PathPreprocessorNode(Node):
         self.s_hint: float | None = None
         self.t_first_ns: int | None = None
         self.last_stamp_ns = -1
+        self.receive_log: list[tuple[int, int]] = []   # (odometry stamp, wall receive time) in ns
+        self._log_receive = bool(p["stats_file"]) and not self.get_parameter("use_sim_time").value
         self.finished = False
         self.drops = DropCounter()
         self._last_drop = ""
@@ -108,6 +115,7 @@ class PathPreprocessorNode(Node):
         self._last_drop = reason
 
     def _on_odom(self, msg) -> None:
+        received_ns = time.time_ns()
         stamp_ns = cv.ns_from_stamp(msg.header.stamp)
         if self.path is None:
             self._drop("no path yet", "waiting for /awoisv/path_input")
@@ -123,6 +131,8 @@ class PathPreprocessorNode(Node):
             self._drop("malformed odometry", str(exc))
             return
         self.last_stamp_ns = stamp_ns
+        if self._log_receive:
+            self.receive_log.append((stamp_ns, received_ns))
         if self.t_first_ns is None:
             self.t_first_ns = stamp_ns
         path, p = self.path, self.p
@@ -158,6 +168,13 @@ class PathPreprocessorNode(Node):
         else:
             self.diag.update(OK, "finished" if self.finished else "tracking", **counts)
         self._last_drop = ""
+
+
+    def close(self) -> None:
+        if self.p["stats_file"]:
+            FilePath(self.p["stats_file"]).write_text(json.dumps({
+                "odom_stamp_ns": [s for s, _ in self.receive_log],
+                "receive_ns": [r for _, r in self.receive_log]}))
 
 
 main = main_for("path_preprocessor")
