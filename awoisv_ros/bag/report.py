@@ -3,9 +3,10 @@
 Control steps are the cycles with a controller status on /awoisv/mpc_status. Errors follow the
 offline closed loop (awoisv_ros.closed_loop): the true state (/awoisv/ground_truth) projected on
 the scenario's reference path, heading error = e_psi - e_psi_ref(s) wrapped; the steps end where
-the scenario's stop rule (or the run's duration) ends the offline run. Without ground truth or a
-known scenario the measured Frenet state and the horizon's e_psi_ref are used instead
-(`error_source` says which). Metrics come from awoisv_ros.metrics.compute_metrics.
+the scenario's stop rule (or the run's duration) ends the offline run. Steps whose ground-truth
+sample was lost (best-effort QoS) are left out and counted (`ground_truth_missing_steps`) as long
+as at least TRUTH_COVERAGE of the steps have one. Otherwise, or without a known scenario, the
+measured Frenet state and the horizon's e_psi_ref are used instead (`error_source` says which). Metrics come from awoisv_ros.metrics.compute_metrics.
 """
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ from ..metrics import compute_metrics
 from .reader import BagRun, read_run
 
 NS = 1e-9
+TRUTH_COVERAGE = 0.99  # fraction of the control steps that must have a ground-truth sample
 
 
 def _scenario_from(run: BagRun, name: str | None, speed: float | None):
@@ -43,15 +45,19 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
     stamps = np.unique(status.stamp_ns)
     stamps = stamps[wheels.has(stamps)]
     truth = run.get("/awoisv/ground_truth")
-    use_truth = scenario is not None and truth is not None and bool(np.all(truth.has(stamps)))
+    covered = truth.has(stamps) if truth is not None else np.zeros(stamps.size, dtype=bool)
+    use_truth = scenario is not None and stamps.size > 0 and covered.mean() >= TRUTH_COVERAGE
     source = "ground_truth" if use_truth else "measured"
+    missing = int(np.count_nonzero(~covered)) if use_truth else 0
+    if use_truth:
+        stamps = stamps[covered]
     if not use_truth:
         frenet, horizon = run.get("/awoisv/frenet_state"), run.get("/awoisv/reference_horizon")
         if frenet is None or horizon is None:
             raise ValueError(f"{run.path}: neither ground truth with a scenario nor measured Frenet state")
         stamps = stamps[frenet.has(stamps) & horizon.has(stamps)]
     t = (stamps - stamps[0]) * NS
-    out = {"t": t, "stamp_ns": stamps, "error_source": source}
+    out = {"t": t, "stamp_ns": stamps, "error_source": source, "ground_truth_missing_steps": missing}
     if use_truth:
         tr = truth.at(stamps)
         path = scenario.path
@@ -91,7 +97,8 @@ def bag_metrics(run: BagRun, steps: dict) -> dict:
     plant = [d for d in run.diagnostics if d[1].startswith("plant_simulator")]
     last_plant = plant[-1][4] if plant else {}
     errors = sorted({f"{name}: {msg}" for _, name, level, msg, _ in run.diagnostics if level == 2})
-    metrics.update(error_source=steps["error_source"], duration_s=float(steps["t"][-1]) if steps["t"].size else 0.0,
+    metrics.update(error_source=steps["error_source"],
+                   ground_truth_missing_steps=steps["ground_truth_missing_steps"], duration_s=float(steps["t"][-1]) if steps["t"].size else 0.0,
                    step_time_median_ms=float(np.median(steps["step_time_s"]) * 1e3),
                    step_time_p99_ms=float(np.percentile(steps["step_time_s"], 99) * 1e3),
                    dropped_periods=int(last_plant.get("missed_periods", 0)) if last_plant else None,

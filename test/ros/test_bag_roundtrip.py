@@ -41,9 +41,10 @@ def _record(ros, path, topics, metadata):
     return rec, pubs
 
 
-def _synthetic_run(ros, path, n=200):
+def _synthetic_run(ros, path, n=200, truth_gaps=()):
     """Publish a run along case3 with a known lateral offset and heading error and solver figures
-    per step, recorded by the recorder node (raw CDR as received)."""
+    per step, recorded by the recorder node (raw CDR as received); no ground truth at the steps
+    in truth_gaps (a lost best-effort sample)."""
     scen = load_scenario("case3")
     rng = np.random.default_rng(1)
     t = np.arange(n) * 0.02
@@ -60,7 +61,8 @@ def _synthetic_run(ros, path, n=200):
         stamp = cv.stamp_from_ns(k * 20_000_000)
         x, y = scen.path.cartesian(s[k], d[k])
         psi = scen.path.heading(s[k]) + scen.path.e_psi_ref_at(s[k]) + e_err[k]
-        pubs[qos.GROUND_TRUTH].publish(cv.odometry_msg(stamp, "odom", "base_link", x, y, psi, 3.0, 0.0, 0.0))
+        if k not in truth_gaps:
+            pubs[qos.GROUND_TRUTH].publish(cv.odometry_msg(stamp, "odom", "base_link", x, y, psi, 3.0, 0.0, 0.0))
         st = status_msg("mpc_solver: mpc solve checker", 0, status[k],
                         {"status": status[k], "iterations": int(iters[k]), "solve_time_ms": solve[k] * 1e3,
                          "step_time_ms": solve[k] * 2e3})
@@ -68,7 +70,8 @@ def _synthetic_run(ros, path, n=200):
         pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(stamp, NAMES, wheels[k], np.zeros(8)))
         pubs[qos.SPEED_CMD].publish(cv.vector3_msg(stamp, 3.0, 1.0, 0.0))
         ros.spin_for(0.004)
-    assert ros.spin_until(lambda: all(rec.bag.counts[t] == n for t in topics), 10.0), rec.bag.counts
+    expected = {t: n - (len(truth_gaps) if t == qos.GROUND_TRUTH else 0) for t in topics}
+    assert ros.spin_until(lambda: all(rec.bag.counts[t] == expected[t] for t in topics), 10.0), rec.bag.counts
     rec.close()
     return d, e_err, wheels, solve, iters, status
 
@@ -109,6 +112,18 @@ def test_report_of_a_synthetic_run_matches_compute_metrics(ros, tmp_path):
     assert saved["lateral_error_max_m"] == pytest.approx(metrics["lateral_error_max_m"])
     for png in ("errors.png", "wheel_angles.png", "solver.png", "speed.png", "trajectory.png"):
         assert (tmp_path / "report" / png).stat().st_size > 1000
+
+
+def test_report_keeps_ground_truth_errors_when_a_truth_sample_is_lost(ros, tmp_path):
+    d, e_err, wheels, solve, iters, status = _synthetic_run(ros, tmp_path / "bag", truth_gaps=(57,))
+    metrics = report(tmp_path / "bag", tmp_path / "report")
+    keep = np.arange(d.size) != 57
+    expected = compute_metrics(d[keep], e_err[keep], wheels[keep], solve[keep], iters[keep],
+                               [st for k, st in enumerate(status) if keep[k]])
+    assert metrics["error_source"] == "ground_truth"
+    assert metrics["ground_truth_missing_steps"] == 1
+    assert metrics["lateral_error_max_m"] == pytest.approx(expected["lateral_error_max_m"], rel=1e-6)
+    assert metrics["heading_error_median_deg"] == pytest.approx(expected["heading_error_median_deg"], rel=1e-6)
 
 
 def test_report_cli_exit_code_on_a_missing_bag(tmp_path):
