@@ -3,6 +3,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+pytest.importorskip("rclpy")  # the tables come from the nodes' declarations
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

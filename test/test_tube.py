@@ -115,3 +115,14 @@ def test_integral_table_has_integrator_half_widths(vehicle):
                        speeds=[1.0, 5.0])
     assert table.gains.shape == (2, 2, 7) and table.half_widths.shape == (2, 7)
     assert np.all(table.half_widths[:, 5:] > 0.0)
+
+
+def test_rpi_doubling_tail_is_an_outer_bound_of_the_exact_series():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        a = rng.normal(size=(4, 4))
+        a *= 0.995 / np.max(np.abs(np.linalg.eigvals(a)))      # slow: many terms
+        w = rng.uniform(0.5, 1.5, 4)
+        exact = rpi_box(a, w, exact_terms=200000)
+        tail = rpi_box(a, w, exact_terms=50)                  # most of it by doubling
+        assert np.all(tail >= exact * (1 - 1e-12))

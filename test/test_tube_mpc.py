@@ -43,12 +43,26 @@ def test_integral_action_reduces_the_lateral_offset_of_a_mismatched_plant(vehicl
 
 
 def test_integral_windup_is_limited(vehicle, frenet_model):
-    cfg = MpcConfig.from_yaml(integral_limit=0.02)
-    ctrl = make_controller("t-ltvmpc", vehicle, cfg)
-    plant = InputOffsetModel(frenet_model, [0.0, 0.3])      # more than the limit can compensate
-    run_ideal_loop(ctrl, plant, 300, 5.0, _zero, _zero, [0.0, 0.0, 0.0, 0.0, 0.0])
-    assert np.max(np.abs(ctrl.gain[:, Z] @ ctrl.z)) <= 0.02 + 1e-12
-    assert np.any(ctrl.z != 0.0)
+    """Pure integrator, no re-centring, a mismatch larger than the limit can compensate: without
+    the clamp |K_i z| grows past the limit, with it it stops at the limit."""
+    plant = InputOffsetModel(frenet_model, [0.0, 0.3])
+    peaks = {}
+    for limit in (0.02, 1e9):
+        cfg = MpcConfig.from_yaml(integral_limit=limit, integral_leak_time=0.0, tube_reset_factor=1e6)
+        ctrl = make_controller("t-ltvmpc", vehicle, cfg)
+        peak = []
+        original = ctrl._feedback
+
+        def feedback(x, ctrl=ctrl, original=original, peak=peak):
+            out = original(x)
+            peak.append(float(np.max(np.abs(ctrl.gain[:, Z] @ ctrl.z))))
+            return out
+
+        ctrl._feedback = feedback
+        run_ideal_loop(ctrl, plant, 300, 5.0, _zero, _zero, [0.0, 0.0, 0.0, 0.0, 0.0])
+        peaks[limit] = max(peak)
+    assert peaks[1e9] > 0.02                     # the clamp has something to do here
+    assert peaks[0.02] == pytest.approx(0.02, rel=1e-9)
 
 
 def test_no_integration_at_standstill(vehicle, frenet_model):

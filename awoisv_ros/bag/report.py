@@ -5,7 +5,7 @@ offline closed loop (awoisv_ros.closed_loop): the true state (/awoisv/ground_tru
 the scenario's reference path, heading error = e_psi - e_psi_ref(s) wrapped; the steps end where
 the scenario's stop rule (or the run's duration) ends the offline run. Steps whose ground-truth
 sample was lost (best-effort QoS) are left out and counted (`ground_truth_missing_steps`) as long
-as at least TRUTH_COVERAGE of the steps have one. Otherwise, or without a known scenario, the
+as at least TRUTH_COVERAGE of the steps have one (the smoothness window then spans the gap). Otherwise, or without a known scenario, the
 measured Frenet state and the horizon's e_psi_ref are used instead (`error_source` says which). Metrics come from awoisv_ros.metrics.compute_metrics.
 """
 from __future__ import annotations
@@ -48,7 +48,8 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
     covered = truth.has(stamps) if truth is not None else np.zeros(stamps.size, dtype=bool)
     use_truth = scenario is not None and stamps.size > 0 and covered.mean() >= TRUTH_COVERAGE
     source = "ground_truth" if use_truth else "measured"
-    missing = int(np.count_nonzero(~covered)) if use_truth else 0
+    t0_ns = stamps[0] if stamps.size else 0          # time origin: the first control step
+    uncovered = stamps[~covered] if use_truth else stamps[:0]
     if use_truth:
         stamps = stamps[covered]
     if not use_truth:
@@ -56,8 +57,8 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
         if frenet is None or horizon is None:
             raise ValueError(f"{run.path}: neither ground truth with a scenario nor measured Frenet state")
         stamps = stamps[frenet.has(stamps) & horizon.has(stamps)]
-    t = (stamps - stamps[0]) * NS
-    out = {"t": t, "stamp_ns": stamps, "error_source": source, "ground_truth_missing_steps": missing}
+    t = (stamps - t0_ns) * NS
+    out = {"t": t, "stamp_ns": stamps, "error_source": source}
     if use_truth:
         tr = truth.at(stamps)
         path = scenario.path
@@ -88,6 +89,8 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
     speed = run.get("/awoisv/speed_cmd")
     if speed is not None and np.all(speed.has(stamps)):
         out["v_cmd"] = speed.at(stamps)["x"]
+    kept_until = stamps[keep][-1] if np.any(keep) else t0_ns - 1
+    out["ground_truth_missing_steps"] = int(np.count_nonzero(uncovered <= kept_until))  # within the kept span
     return {k: (v[keep] if isinstance(v, np.ndarray) and v.shape[:1] == keep.shape else v) for k, v in out.items()}
 
 

@@ -76,6 +76,10 @@ class MpcConfig:
                 value = getattr(self, f.name)
                 if not (isinstance(value, (int, float)) and math.isfinite(value)) or value < 0:
                     raise ValueError(f"{f.name}: must be a finite non-negative number, got {value!r}")
+        if any(w < 0 for w in self.feedback_integral_weight):
+            raise ValueError(f"feedback_integral_weight: weights must be >= 0 (0 = off), got {self.feedback_integral_weight}")
+        if 0 < self.integral_leak_time < self.control_period:
+            raise ValueError(f"integral_leak_time: 0 (pure integrators) or >= control_period, got {self.integral_leak_time}")
         if self.horizon < 2 or int(self.horizon) != self.horizon:
             raise ValueError(f"horizon: integer >= 2 required, got {self.horizon}")
         if not 0 < self.control_period <= self.mpc_period:

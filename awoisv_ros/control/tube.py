@@ -4,9 +4,10 @@ robust positively invariant (mRPI) set of the error dynamics, scheduled by speed
 The tube feedback u = u_bar + K [e; z] runs at the control period (50 Hz), so the error dynamics
 are discretised at control_period, and K and E are scheduled by the signed speed. The error
 vector is [s, d, e_psi, beta, r] and z = [integral of e_d dt, integral of e_psi dt] (m s, rad s):
-the integral states make the tube feedback offset-free against a constant model mismatch (the
-plant's heavier, softer-tired vehicle needs other inputs than the nominal model in a steady
-curve; without z the real state settles at an offset from the nominal one). With
+the integral states reduce the offset a constant model mismatch leaves (the plant's heavier,
+softer-tired vehicle needs other inputs than the nominal model in a steady curve; without z the
+real state settles at an offset from the nominal one); with integral_leak_time 0 (pure
+integrators) the feedback is offset-free, the leaky default removes part of the offset. With
 `feedback_integral_weight` = 0 the integrators are off (their gain columns are zero), which is
 the paper's plain tube. The paper's Table 3 gain makes A + B K_e unstable with the sign of its
 Eq. 48 (spectral radius 1.5-2.7 at 50 Hz, 3-18 at T_mpc); with K = -K_e it is Schur (0.93-0.98
@@ -81,8 +82,9 @@ def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.
     'lqr': DARE on the (d, e_psi, beta, r[, z_d, z_psi]) error model at the control period, state
     weight q_diag (floored at 1e-3) and the positive entries of feedback_integral_weight (an
     integrator with weight 0 is off), input weight r_diag x
-    feedback_input_weight. 'paper': -K_e of Table 3, which is a forward-driving gain: in reverse
-    (where dd/dt changes sign) the DARE gain is used instead.
+    feedback_input_weight. 'paper': -K_e of Table 3 (no integral part), which is a forward-driving
+    gain: in reverse (where dd/dt changes sign) the DARE gain is used instead, with the integral
+    part when feedback_integral_weight asks for one.
     """
     if cfg.feedback_gain == "paper" and speed > 0:
         return paper_gain(cfg)

@@ -3,7 +3,8 @@ u = u_bar + K_e e_hat + K_i z.
 
 The nominal state x_bar starts at the measurement and then follows the nominal model with the
 nominal input (control-period ZOH). e = x - x_bar is fed back raw (T-LTVMPC) or through the Kalman
-filter with hysteresis (FT-LTVMPC). z is the leaky integral of the raw d and e_psi tube errors
+filter with hysteresis (FT-LTVMPC; its prediction uses the transition and the integral input of
+the step that just ended). z is the leaky integral of the raw d and e_psi tube errors
 (while |v| >= INTEGRATION_MIN_SPEED; anti-windup: |K_i z| <= integral_limit per input), used
 where feedback_integral_weight is non-zero (tube.py); it is kept across re-centring, since the
 model mismatch it compensates persists. The nominal problem's constraints are tightened by the RPI box
@@ -60,9 +61,10 @@ class TubeLtvMpc(LtvMpc):
         self._e_fb = np.zeros(5)
         self.z = np.zeros(2)
         self._half_widths = np.zeros(NE)
-        self._a_e = np.eye(5)
+        self._a_e = np.eye(5)          # error transition of the step that ends now (filter prediction)
+        self._a_e_next = np.eye(5)     # ... of the step that starts now
         self._bd_c = np.zeros((5, 2))
-        self._drive = np.zeros(5)
+        self._drive = np.zeros(5)      # effect of the integral input applied in the previous step
         self.gain = np.zeros((2, NE))
 
     def _filter(self, e: np.ndarray) -> np.ndarray:
@@ -89,6 +91,7 @@ class TubeLtvMpc(LtvMpc):
 
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
         self._e_fb = self._filter(self._e)
+        self._a_e = self._a_e_next
         k_i = self.gain[:, Z]
         if abs(self._speed) >= INTEGRATION_MIN_SPEED and np.any(k_i):
             self.z = self._decay * self.z + self.cfg.control_period * self._e[INTEGRATED]
@@ -117,7 +120,7 @@ class TubeLtvMpc(LtvMpc):
 
     def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
         self.u_bar = np.asarray(u_nominal, dtype=float).copy()
-        self._a_e, self._bd_c = ad_c + bd_c @ self.gain[:, :5], bd_c
+        self._a_e_next, self._bd_c = ad_c + bd_c @ self.gain[:, :5], bd_c
         self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
 
     def _tube_info(self):
@@ -138,6 +141,7 @@ class FilteredTubeLtvMpc(TubeLtvMpc):
 
     def _reset_filter(self) -> None:
         self.error_filter.reset()
+        self._drive = np.zeros(5)
 
     def _filter(self, e: np.ndarray) -> np.ndarray:
         return self.error_filter.update(e, self._a_e, self._drive)

@@ -4,7 +4,7 @@ While the file is held open with a value of 0 us, the kernel keeps idle CPUs out
 states (on this VM: the haltpoll driver polls instead of halting), the standard tuning of
 low-latency loops (cyclictest, tuned's latency-performance profile). Measured here: an
 FT-LTVMPC step that follows 15 ms of sleep took 3.4 ms (median) without it and 2.3 ms with it
-(1.4 ms back to back). Opening the file needs root; without it the run goes on at the normal
+(1.4 ms back to back in the same experiment). Opening the file needs root; without it the run goes on at the normal
 latency and the summary says so.
 """
 from __future__ import annotations
@@ -29,7 +29,11 @@ def low_latency(enabled: bool = True, device: str = DEVICE):
         yield f"unavailable ({exc.strerror}: {device})"
         return
     try:
-        os.write(fd, struct.pack("i", 0))
+        try:
+            os.write(fd, struct.pack("i", 0))
+        except OSError as exc:
+            yield f"unavailable ({exc.strerror}: writing {device})"
+            return
         yield "held"
     finally:
         os.close(fd)

@@ -129,7 +129,7 @@ def overrides(opts: HilOptions, mode: str, run_dir: Path) -> dict:
     params = {
         "path_preprocessor": {"use_sim_time": sim, "scenario": opts.scenario, "speed": float(opts.speed or 0.0),
                               "duration": float(opts.duration or 0.0),
-                              "stats_file": str(run_dir / "path_preprocessor_stats.json")},
+                              "stats_file": str(run_dir / "path_preprocessor_stats.json") if opts.realtime else ""},
         "mpc_solver": {"use_sim_time": sim, "controller": opts.controller},
         "wheel_angles": {"use_sim_time": sim},
         "can_bridge": {"use_sim_time": sim, "can_interface": iface, "can_channel": channel,

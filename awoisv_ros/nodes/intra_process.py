@@ -16,6 +16,12 @@ chain to the CAN frames therefore runs first.
 
 Not handed over: topics of publishers that publish from their own thread (the plant simulator's
 loop), whose callbacks would otherwise run outside the executor thread.
+
+Differences from DDS delivery, none of which matters for the project's topic table (one
+publisher per topic, no in-process subscriber of a latched topic): an in-process subscriber
+does not see other processes' publishers on a handed-over topic, gets no transient-local replay
+of a message published before it subscribed, and an exception in its callback propagates into
+the publishing callback (and, like any callback exception, ends the process).
 """
 from __future__ import annotations
 

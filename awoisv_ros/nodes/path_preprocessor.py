@@ -25,6 +25,8 @@ from .params import Param, declare, non_negative, one_of, positive
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
+MAX_LOGGED_SAMPLES = 1_000_000  # receive-time log cap (5.5 h at 50 Hz)
+
 PARAMS = (
     Param("scenario", "case3", "-", "scenario name (config/scenarios) or scenario YAML file"),
     Param("speed", 0.0, "m/s", "peak target speed override (0: the scenario's own)", non_negative, ">= 0"),
@@ -131,7 +133,7 @@ class PathPreprocessorNode(Node):
             self._drop("malformed odometry", str(exc))
             return
         self.last_stamp_ns = stamp_ns
-        if self._log_receive:
+        if self._log_receive and len(self.receive_log) < MAX_LOGGED_SAMPLES:
             self.receive_log.append((stamp_ns, received_ns))
         if self.t_first_ns is None:
             self.t_first_ns = stamp_ns
