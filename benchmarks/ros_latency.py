@@ -96,7 +96,8 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         else "one process per node", "isolation": result.mode,
         "latency": _stats([latency[s] for s in cycles]),
         "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in cycles]),
-        "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6 for s in cycles if s in received]),
+        "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6
+                                            for s in cycles if s in received]),
         "controller_step": _stats([step_ms[s] for s in cycles]),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
@@ -139,7 +140,8 @@ def main(argv=None) -> int:
     runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice)
             for composed in layouts]
     for r in runs:
-        for key, lat in (("meets_targets", r["latency"]), ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):
+        for key, lat in (("meets_targets", r["latency"]),
+                         ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):
             r[key] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \
                 lat["p99_ms"] <= TARGETS["p99_ms"] and r["deadline_misses"] == TARGETS["missed_periods"] \
                 and r["missed_periods"] == TARGETS["missed_periods"]

@@ -5,8 +5,10 @@ offline closed loop (awoisv_ros.closed_loop): the true state (/awoisv/ground_tru
 the scenario's reference path, heading error = e_psi - e_psi_ref(s) wrapped; the steps end where
 the scenario's stop rule (or the run's duration) ends the offline run. Steps whose ground-truth
 sample was lost (best-effort QoS) are left out and counted (`ground_truth_missing_steps`) as long
-as at least TRUTH_COVERAGE of the steps have one (the smoothness window then spans the gap). Otherwise, or without a known scenario, the
-measured Frenet state and the horizon's e_psi_ref are used instead (`error_source` says which). Metrics come from awoisv_ros.metrics.compute_metrics.
+as at least TRUTH_COVERAGE of the steps have one (the smoothness window then spans the gap).
+Otherwise, or without a known scenario, the measured Frenet state and the horizon's e_psi_ref
+are used instead (`error_source` says which). Metrics come from
+awoisv_ros.metrics.compute_metrics.
 """
 from __future__ import annotations
 
@@ -101,7 +103,8 @@ def bag_metrics(run: BagRun, steps: dict) -> dict:
     last_plant = plant[-1][4] if plant else {}
     errors = sorted({f"{name}: {msg}" for _, name, level, msg, _ in run.diagnostics if level == 2})
     metrics.update(error_source=steps["error_source"],
-                   ground_truth_missing_steps=steps["ground_truth_missing_steps"], duration_s=float(steps["t"][-1]) if steps["t"].size else 0.0,
+                   ground_truth_missing_steps=steps["ground_truth_missing_steps"],
+                   duration_s=float(steps["t"][-1]) if steps["t"].size else 0.0,
                    step_time_median_ms=float(np.median(steps["step_time_s"]) * 1e3),
                    step_time_p99_ms=float(np.percentile(steps["step_time_s"], 99) * 1e3),
                    dropped_periods=int(last_plant.get("missed_periods", 0)) if last_plant else None,

@@ -10,8 +10,9 @@ import yaml
 
 DEFAULT_MPC_FILE = Path(__file__).resolve().parents[2] / "config" / "mpc.yaml"
 CONTROLLER_NAMES = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc")
-_VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5, "feedback_integral_weight": 2,
-                 "kalman_process_var": 5, "kalman_measurement_var": 5, "hysteresis": 5}
+_VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
+                 "feedback_integral_weight": 2, "kalman_process_var": 5, "kalman_measurement_var": 5,
+                 "hysteresis": 5}
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,11 @@ class MpcConfig:
                 if not (isinstance(value, (int, float)) and math.isfinite(value)) or value < 0:
                     raise ValueError(f"{f.name}: must be a finite non-negative number, got {value!r}")
         if any(w < 0 for w in self.feedback_integral_weight):
-            raise ValueError(f"feedback_integral_weight: weights must be >= 0 (0 = off), got {self.feedback_integral_weight}")
+            raise ValueError("feedback_integral_weight: weights must be >= 0 (0 = off), "
+                             f"got {self.feedback_integral_weight}")
         if 0 < self.integral_leak_time < self.control_period:
-            raise ValueError(f"integral_leak_time: 0 (pure integrators) or >= control_period, got {self.integral_leak_time}")
+            raise ValueError("integral_leak_time: 0 (pure integrators) or >= control_period, "
+                             f"got {self.integral_leak_time}")
         if self.horizon < 2 or int(self.horizon) != self.horizon:
             raise ValueError(f"horizon: integer >= 2 required, got {self.horizon}")
         if not 0 < self.control_period <= self.mpc_period:

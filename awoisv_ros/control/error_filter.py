@@ -19,6 +19,7 @@ class FilteredError:
         self.kf.H = np.eye(5)
         self.kf.Q = np.diag(np.asarray(process_var, dtype=float))
         self.kf.R = np.diag(np.asarray(measurement_var, dtype=float))
+        self.kf.B = np.eye(5)   # the drive enters the prediction as a known additive input
         self.eps = np.asarray(hysteresis, dtype=float)
         self._p0 = self.kf.R.copy()
         self.reset()
@@ -32,7 +33,7 @@ class FilteredError:
         """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
         (zero if None); returns e_hat (5,)."""
         self.kf.F = a_e
-        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(5, 1), B=np.eye(5))
+        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(5, 1))
         self.kf.update(np.asarray(e, dtype=float).reshape(5, 1))
         filtered = self.kf.x.ravel()
         moved = np.abs(filtered - self.output) >= self.eps

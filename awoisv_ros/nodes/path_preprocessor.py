@@ -173,7 +173,7 @@ class PathPreprocessorNode(Node):
 
 
     def close(self) -> None:
-        if self.p["stats_file"]:
+        if self._log_receive:
             FilePath(self.p["stats_file"]).write_text(json.dumps({
                 "odom_stamp_ns": [s for s, _ in self.receive_log],
                 "receive_ns": [r for _, r in self.receive_log]}))
