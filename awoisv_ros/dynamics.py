@@ -99,7 +99,7 @@ def handover_weight(v) -> float:
     """Weight of the dynamic model (1) against the kinematic limit (0): smoothstep in |v| over
     HANDOVER_SPEED."""
     lo, hi = HANDOVER_SPEED
-    t = np.clip((abs(float(v)) - lo) / (hi - lo), 0.0, 1.0)
+    t = min(max((abs(float(v)) - lo) / (hi - lo), 0.0), 1.0)
     return float(t * t * (3.0 - 2.0 * t))
 
 

@@ -24,6 +24,23 @@ def test_jacobians_match_finite_differences(frenet_model, speed):
         np.testing.assert_allclose(b[0], b_fd, atol=1e-5 * (1 + np.abs(b_fd).max()))
 
 
+@pytest.mark.parametrize("speed", [0.2, 1.0, 5.0, 8.0])
+def test_single_point_linearization_equals_the_batched_one(frenet_model, speed):
+    rng = np.random.default_rng(2)
+    results = []
+    for _ in range(5):
+        x = np.array([3.0, *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4), rng.uniform(-0.1, 0.1)])
+        u = np.array([rng.uniform(-0.05, 0.05), rng.uniform(-0.4, 0.4)])
+        kappa = float(rng.uniform(-0.04, 0.04))
+        f0, a, b = frenet_model.linearize(x, u, kappa, speed)
+        point = frenet_model.linearize_point(x, u, kappa, speed)
+        for batched, single in zip((f0[0], a[0], b[0]), point):
+            np.testing.assert_array_equal(single, batched)
+        results.append(point)
+    # each call returns new arrays: the buffer's outputs are not shared with earlier results
+    assert not np.array_equal(results[0][1], results[-1][1])
+
+
 def test_beta_r_rows_agree_with_vbr_model(frenet_model, vehicle):
     x = np.array([0.0, 0.1, 0.05, 0.2, 0.04])
     u = np.array([0.04, 0.25])

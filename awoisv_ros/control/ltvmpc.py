@@ -147,8 +147,7 @@ class LtvMpc:
         u_lin = self._project(self._previous_input())
         kappa = np.asarray(ref.kappa, dtype=float)[:n + 1]
         e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
-        f0, a, b = self.model.linearize(x_init, u_lin, kappa[0], v)
-        f0, a, b = f0[0], a[0], b[0]
+        f0, a, b = self.model.linearize_point(x_init, u_lin, float(kappa[0]), v)
         c = f0 - a @ x_init - b @ u_lin
         ad, bd, cd = zoh(a, b, c, [cfg.mpc_period, cfg.control_period])
         c_stages = np.repeat(cd[0][None, :], n, axis=0)

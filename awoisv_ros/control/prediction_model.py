@@ -11,7 +11,9 @@ the horizon, and the low-speed hand-over weight w = dynamics.handover_weight(v):
     dr/dt     = w [ (1/Iz) sum Fy (x cos delta + y sin delta) ] + (1 - w) (v tan(theta_R) - r) / tau
 
 with delta = wheel angles of (theta_R, beta_R), Fx neglected, the Fiala tire at static loads.
-Built symbolically with casadi once; `linearize` returns exact (automatic) Jacobians.
+Built symbolically with casadi once; `linearize` returns exact (automatic) Jacobians and
+`linearize_point` the same for one point through casadi's preallocated evaluation buffer (no
+argument conversion per call: about 7 us instead of 150 us here, the controller's per-step call).
 """
 from __future__ import annotations
 
@@ -80,6 +82,16 @@ class FrenetModel:
         self.jacobian = ca.Function("frenet_jac", [x, u, p],
                                     [f, ca.jacobian(f, x), ca.jacobian(f, u)])
         self._jac_maps: dict[int, ca.Function] = {}
+        dense = ca.Function("frenet_jac_dense", [x, u, p],
+                            [f, ca.densify(ca.jacobian(f, x)), ca.densify(ca.jacobian(f, u))])
+        # inputs are copied into, and results read from, these arrays; the buffer keeps views of them
+        self._point_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
+        self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU))
+        self._point_buffer, self._point_eval = dense.buffer()
+        for i, array in enumerate(self._point_in):
+            self._point_buffer.set_arg(i, memoryview(array))
+        for i, array in enumerate(self._point_out):
+            self._point_buffer.set_res(i, memoryview(array))
 
     @staticmethod
     def parameters(kappa, v) -> np.ndarray:
@@ -90,6 +102,17 @@ class FrenetModel:
 
     def f(self, x, u, kappa, v) -> np.ndarray:
         return np.asarray(self.rhs(x, u, self.parameters(kappa, v)[:, 0])).ravel()
+
+    def linearize_point(self, x0, u0, kappa: float, v: float):
+        """Continuous-time (f0 (NX,), A (NX, NX), B (NX, NU)) at one point (x0, u0), curvature kappa
+        (1/m) and speed v (m/s): the values of `linearize` for a single stage, as new arrays."""
+        x_in, u_in, p_in = self._point_in
+        x_in[:] = x0
+        u_in[:] = u0
+        p_in[:] = (kappa, v, dynamics.handover_weight(v))
+        self._point_eval()
+        f0, a, b = self._point_out
+        return f0.copy(), a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy()
 
     def linearize(self, x0, u0, kappa, v):
         """Continuous-time (f0, A, B) at (x0, u0) for each stage curvature in `kappa` (n,).

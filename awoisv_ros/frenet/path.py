@@ -11,6 +11,7 @@ wrap on closed paths (heading gains the loop's winding 2 pi k per lap) and clamp
 """
 from __future__ import annotations
 
+import bisect
 import math
 from pathlib import Path
 
@@ -71,6 +72,9 @@ class ReferencePath:
         self._v2 = None if speed_profile is None else np.square(speed_profile.v)
         self._segments = tuple(segments)
         self._time_tables: dict[float, np.ndarray] = {}
+        # the same tables as Python lists for the scalar evaluation of the projection (_frame)
+        self._lists = tuple(a.tolist() for a in (self._s, self._x, self._y, self._cos, self._sin,
+                                                  self._psi, self._kappa))
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -279,22 +283,30 @@ class ReferencePath:
         """(s m, d m, e_psi rad in (-pi, pi]) of a body pose (x, y in m, heading psi in rad)."""
         psi = finite_number(psi, "psi")
         s, d = self.project(x, y, s_hint, window)
-        return s, d, wrap_angle(psi - self.heading(s))
+        return s, d, wrap_angle(psi - self._frame(s)[2])
 
     def _frame(self, s: float):
-        r, laps = self._locate(s)
-        r = float(r)
-        i = min(max(int(np.searchsorted(self._s, r, side="right")) - 1, 0), self._s.size - 2)
-        h = self._s[i + 1] - self._s[i]
-        t = (r - self._s[i]) / h
+        """(x m, y m, psi rad unwrapped, kappa 1/m) at one arc length: the formulas of position,
+        heading and curvature evaluated on floats (the projection calls this about ten times
+        per sample; numpy's per-call overhead would dominate)."""
+        s, (s_t, x_t, y_t, cos_t, sin_t, psi_t, kappa_t) = float(s), self._lists
+        length = self._length
+        if self._closed:
+            laps = math.floor(s / length)
+            r = min(max(s - laps * length, 0.0), length)
+        else:
+            laps, r = 0, min(max(s, 0.0), length)
+        i = min(max(bisect.bisect_right(s_t, r) - 1, 0), len(s_t) - 2)
+        h = s_t[i + 1] - s_t[i]
+        t = (r - s_t[i]) / h
         t2, t3 = t * t, t * t * t
         h00, h10, h01, h11 = 2 * t3 - 3 * t2 + 1, (t3 - 2 * t2 + t) * h, 3 * t2 - 2 * t3, (t3 - t2) * h
-        x = h00 * self._x[i] + h10 * self._cos[i] + h01 * self._x[i + 1] + h11 * self._cos[i + 1]
-        y = h00 * self._y[i] + h10 * self._sin[i] + h01 * self._y[i + 1] + h11 * self._sin[i + 1]
-        psi = (h00 * self._psi[i] + h10 * self._kappa[i] + h01 * self._psi[i + 1] + h11 * self._kappa[i + 1]
+        x = h00 * x_t[i] + h10 * cos_t[i] + h01 * x_t[i + 1] + h11 * cos_t[i + 1]
+        y = h00 * y_t[i] + h10 * sin_t[i] + h01 * y_t[i + 1] + h11 * sin_t[i + 1]
+        psi = (h00 * psi_t[i] + h10 * kappa_t[i] + h01 * psi_t[i + 1] + h11 * kappa_t[i + 1]
                + float(laps) * self._winding)
-        kappa = self._kappa[i] + t * (self._kappa[i + 1] - self._kappa[i])
-        return float(x), float(y), float(psi), float(kappa)
+        kappa = kappa_t[i] + t * (kappa_t[i + 1] - kappa_t[i])
+        return x, y, psi, kappa
 
     def _window_nodes(self, a: float, b: float):
         """Unwrapped arc lengths and table indices of the nodes bracketing [a, b]."""
