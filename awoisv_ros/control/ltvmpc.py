@@ -22,6 +22,7 @@ from .qp import MpcQp, QpWeights
 from .types import Command, MeasuredState, SolveStatus, validate_inputs
 
 S, D, E_PSI, BETA, R = range(5)
+_UNIT_S = np.eye(NX)[S]   # adds the arc length s0 back to QP states (which start at s = 0)
 
 
 def losm_theta_limit(beta_r, half_width: float):
@@ -46,9 +47,9 @@ def losm_tangent(beta0: float, half_width: float) -> tuple[float, float]:
 def project_input(u, input_limit: float, half_width: float) -> np.ndarray:
     """Clip u = (theta_R, beta_R) into the input box |u| <= input_limit (rad) and the exact LoSM
     set |C0| >= half_width (m)."""
-    beta_r = float(np.clip(u[1], -input_limit, input_limit))
+    beta_r = min(max(float(u[1]), -input_limit), input_limit)
     theta_max = float(losm_theta_limit(beta_r, half_width))
-    return np.array([float(np.clip(u[0], -theta_max, theta_max)), beta_r])
+    return np.array([min(max(float(u[0]), -theta_max), theta_max), beta_r])
 
 
 class FallbackPlan:
@@ -176,7 +177,7 @@ class LtvMpc:
         sol = self.qp.solve()
         if sol.ok:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
-            predicted = sol.x + np.eye(NX)[S] * s0
+            predicted = sol.x + _UNIT_S * s0
             self.plan.store(sol.u, predicted)
             u_nominal, reason = sol.u[0], ""
         else:
@@ -186,7 +187,7 @@ class LtvMpc:
                                           SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, predicted = plan
             status, reason = SolveStatus.SHIFTED_PREVIOUS, f"solver: {sol.status}"
-        x_first = (sol.x[0] if sol.ok else x_init) + np.eye(NX)[S] * s0
+        x_first = (sol.x[0] if sol.ok else x_init) + _UNIT_S * s0
         self._after_solve(x_first, u_nominal, ad[1], bd[1], cd[1])
         u = self._project(u_nominal + self._feedback(x_meas))
         return self._emit(u, status, sol, t0, reason, predicted)

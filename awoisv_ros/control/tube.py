@@ -154,8 +154,8 @@ class TubeTable:
 
     def at(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """(h (7,), K (2, 7)) at `speed`."""
-        v = float(np.clip(speed, self.speeds[0], self.speeds[-1]))
-        j = int(np.clip(np.searchsorted(self.speeds, v) - 1, 0, self.speeds.size - 2))
+        v = min(max(float(speed), float(self.speeds[0])), float(self.speeds[-1]))
+        j = min(max(int(np.searchsorted(self.speeds, v)) - 1, 0), self.speeds.size - 2)
         t = (v - self.speeds[j]) / (self.speeds[j + 1] - self.speeds[j])
         h = (1 - t) * self.half_widths[j] + t * self.half_widths[j + 1]
         return h, (1 - t) * self.gains[j] + t * self.gains[j + 1]

@@ -14,6 +14,8 @@ standard messages used with a project meaning (docs/ros.md):
 """
 from __future__ import annotations
 
+import array
+import functools
 import math
 from dataclasses import dataclass
 
@@ -151,42 +153,51 @@ class HorizonData:
     dt: float
 
 
-def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd) -> JointTrajectory:
-    """JointTrajectory of a ReferenceHorizon plus the speed set-points v_cmd (m/s) per stage."""
-    msg = JointTrajectory()
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.joint_names = list(HORIZON_JOINTS)
+def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajectory | None = None) -> JointTrajectory:
+    """JointTrajectory of a ReferenceHorizon plus the speed set-points v_cmd (m/s) per stage.
+
+    reuse: a message returned by an earlier call, refilled in place and returned when it has the
+    same stages (count and spacing); building the N+1 point objects is most of the cost of a new
+    message. Its publisher must be done with it: a DDS publish has serialised it already, and an
+    in-process subscriber must not keep it beyond its callback (intra_process.py).
+    """
     table = np.column_stack([horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref,
                              np.broadcast_to(np.asarray(v_cmd, dtype=float), horizon.s.shape),
                              horizon.psi_path])
-    dt_ns = round(horizon.dt * NS)
-    points = []
-    for k, row in enumerate(table):
-        point = JointTrajectoryPoint()
-        point.positions = row
-        t_ns = k * dt_ns
-        point.time_from_start = Duration(sec=t_ns // NS, nanosec=t_ns % NS)
-        points.append(point)
-    msg.points = points
+    values = array.array("d", table.tobytes())   # row-major: stage k is values[k w:(k + 1) w]
+    (stages, width), dt_ns = table.shape, round(horizon.dt * NS)
+    msg = reuse
+    if msg is None or len(msg.points) != stages or _duration_ns(msg.points[1].time_from_start) != dt_ns:
+        msg = JointTrajectory()
+        msg.joint_names = list(HORIZON_JOINTS)
+        msg.points = [JointTrajectoryPoint(time_from_start=Duration(sec=k * dt_ns // NS, nanosec=k * dt_ns % NS))
+                      for k in range(stages)]
+    for k, point in enumerate(msg.points):
+        point.positions = values[k * width:(k + 1) * width]
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
     return msg
+
+
+def _duration_ns(d: Duration) -> int:
+    return d.sec * NS + d.nanosec
 
 
 def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
     if tuple(msg.joint_names) != HORIZON_JOINTS:
         raise MalformedMessage(f"reference_horizon joint_names: expected {list(HORIZON_JOINTS)}, "
                                f"got {list(msg.joint_names)}")
-    if len(msg.points) < 2:
+    points = msg.points
+    if len(points) < 2:
         raise MalformedMessage("reference_horizon points: need at least 2 stages")
-    try:
-        table = np.array([p.positions for p in msg.points], dtype=float)
-    except ValueError:
-        raise MalformedMessage("reference_horizon points: positions of unequal length") from None
-    if table.shape[1:] != (len(HORIZON_JOINTS),):
-        raise MalformedMessage(f"reference_horizon positions: need {len(HORIZON_JOINTS)} values per point")
+    width = len(HORIZON_JOINTS)
+    if any(len(p.positions) != width for p in points):
+        raise MalformedMessage(f"reference_horizon positions: need {width} values per point")
+    # positions are array.array('d') (the generated field type): join their bytes into one table
+    table = np.frombuffer(b"".join([p.positions.tobytes() for p in points])).reshape(len(points), width)
     if not np.all(np.isfinite(table)):
         raise MalformedMessage("reference_horizon positions: NaN/Inf")
-    times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in msg.points])
+    times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points])
     steps = np.diff(times)
     if steps[0] <= 0.0 or np.any(np.abs(steps - steps[0]) > 1e-6):
         raise MalformedMessage("reference_horizon time_from_start: stages must be equally spaced")
@@ -247,15 +258,21 @@ def joint_state_msg(stamp: Time, names, position, velocity=None) -> JointState:
     return msg
 
 
+@functools.lru_cache(maxsize=16)
+def _joint_order(msg_names: tuple, names: tuple) -> list[int] | tuple[str, ...]:
+    """Indices of `names` in `msg_names`, or the missing names (a tuple)."""
+    index = {n: i for i, n in enumerate(msg_names)}
+    missing = tuple(n for n in names if n not in index)
+    return missing if missing else [index[n] for n in names]
+
+
 def joint_positions(msg: JointState, names) -> tuple[np.ndarray, np.ndarray | None]:
     """(positions, velocities or None) of `names` in that order; all joints must be present."""
-    index = {n: i for i, n in enumerate(msg.name)}
-    missing = [n for n in names if n not in index]
-    if missing:
-        raise MalformedMessage(f"joint_state name: missing joints {missing}")
+    order = _joint_order(tuple(msg.name), tuple(names))
+    if isinstance(order, tuple):
+        raise MalformedMessage(f"joint_state name: missing joints {list(order)}")
     if len(msg.position) != len(msg.name):
         raise MalformedMessage(f"joint_state position: {len(msg.position)} values for {len(msg.name)} names")
-    order = [index[n] for n in names]
     pos = np.asarray(msg.position, dtype=float)[order]
     if not np.all(np.isfinite(pos)):
         raise MalformedMessage("joint_state position: NaN/Inf")

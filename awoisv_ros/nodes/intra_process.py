@@ -7,7 +7,8 @@ same process: `publish()` calls the in-process callbacks synchronously with the 
 object and sends the message on DDS (for the recorder and every other process), so a cycle
 odometry -> Frenet state -> solver -> wheel angles -> CAN runs without a DDS round trip per hop.
 Those in-process subscribers take no DDS subscription on that topic, so they see each message
-exactly once. Callbacks must not modify the message they receive.
+exactly once. Callbacks must not modify the message they receive, nor keep it after they return
+(a publisher may refill the same object for its next message: path_preprocessor's horizon).
 
 DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) is deferred while a
 callback that came in over DDS runs: every subscription callback of a composed process runs in

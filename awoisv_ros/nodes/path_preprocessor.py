@@ -63,6 +63,7 @@ class PathPreprocessorNode(Node):
         self.receive_log: list[tuple[int, int]] = []   # (odometry stamp, wall receive time) in ns
         self._log_receive = bool(p["stats_file"]) and not self.get_parameter("use_sim_time").value
         self.finished = False
+        self._horizon_msg = None   # refilled each sample (conversions.horizon_msg)
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("odom",), p["control_period"], p["watchdog_periods"])
@@ -143,7 +144,8 @@ class PathPreprocessorNode(Node):
         v, beta = pose.v, pose.beta
         horizon = path.horizon(s, horizon_speed(v), p["mpc_period"], p["horizon"])
         v_cmd = path.speed_profile.command(horizon.s)
-        self.horizon_pub.publish(cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd))
+        self._horizon_msg = cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd, reuse=self._horizon_msg)
+        self.horizon_pub.publish(self._horizon_msg)
         self.frenet_pub.publish(cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r))
         self.watchdog.feed("odom", stamp_ns * 1e-9)
         t_run = (stamp_ns - self.t_first_ns) * 1e-9

@@ -99,7 +99,8 @@ class WheelAnglesNode(Node):
     def command(self, theta_r: float, beta_r: float, stamp_ns: int) -> tuple[np.ndarray, np.ndarray]:
         """Angles (rad) and rates (rad/s) for one theta_R-beta_R command stamped stamp_ns."""
         previous = self.angles if self.angles is not None else self.actual
-        target = kinematics.wheel_angles(theta_r, beta_r, self.positions, previous=previous)
+        # theta_R, beta_R: finite and inside (-pi/2, pi/2) (steer_from_msg); positions: the vehicle's
+        target = kinematics.wheel_angles_unchecked(theta_r, beta_r, self.positions, previous=previous)
         clipped = np.clip(target, -self.limit, self.limit)
         self.clipped += int(np.any(clipped != target))
         if previous is not None and self._standstill():

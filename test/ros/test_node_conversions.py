@@ -62,6 +62,22 @@ def test_horizon_round_trip_keeps_every_stage():
     assert data.dt == pytest.approx(0.25, abs=1e-9)
 
 
+def test_horizon_message_refilled_in_place_matches_a_new_one():
+    path = load_scenario("case3").path
+    first = cv.horizon_msg(cv.stamp_from_ns(1), "odom", path.horizon(10.0, 5.0, 0.25, 20), 5.0)
+    h = path.horizon(150.0, 4.0, 0.25, 20)
+    fresh = cv.horizon_msg(cv.stamp_from_ns(2), "odom", h, 4.5)
+    refilled = cv.horizon_msg(cv.stamp_from_ns(2), "odom", h, 4.5, reuse=first)
+    assert refilled is first
+    assert refilled == fresh   # rosidl messages compare field by field
+    # another stage count or spacing: a new message, the old one untouched
+    other = cv.horizon_msg(cv.stamp_from_ns(3), "odom", path.horizon(150.0, 4.0, 0.2, 20), 4.5, reuse=first)
+    assert other is not first and other.points[1].time_from_start.nanosec == 200_000_000
+    shorter = cv.horizon_msg(cv.stamp_from_ns(3), "odom", path.horizon(150.0, 4.0, 0.25, 10), 4.5, reuse=first)
+    assert shorter is not first and len(shorter.points) == 11
+    assert first == fresh
+
+
 def test_horizon_rejects_wrong_layout_nan_and_uneven_stages():
     h = load_scenario("case3").path.horizon(10.0, 2.0, 0.25, 5)
     msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
@@ -71,6 +87,10 @@ def test_horizon_rejects_wrong_layout_nan_and_uneven_stages():
     msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
     msg.points[3].positions[1] = float("nan")
     with pytest.raises(cv.MalformedMessage, match="NaN"):
+        cv.horizon_from_msg(msg)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg.points[4].positions = msg.points[4].positions[:5]
+    with pytest.raises(cv.MalformedMessage, match="6 values per point"):
         cv.horizon_from_msg(msg)
     msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
     msg.points[2].time_from_start.nanosec += 1000
