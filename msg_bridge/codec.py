@@ -18,7 +18,7 @@ from importlib import resources
 import can
 import cantools
 import numpy as np
-from crccheck.crc import Crc8SaeJ1850
+from crccheck.crc import Crc8Base, Crc8SaeJ1850
 
 DB = cantools.database.load_string(
     resources.files(__package__).joinpath("awoisv.dbc").read_text(encoding="ascii"),
@@ -144,6 +144,20 @@ class EcuStatus:
 Frame = AxleSteerCommand | DriveCommand | AxleSteerFeedback | EcuStatus
 
 
+class _Crc8SaeJ1850Register(Crc8Base):
+    """CRC-8/SAE-J1850's polynomial from a zero register without output XOR: its value for one
+    byte b is the lookup-table entry of b."""
+
+    _poly = Crc8SaeJ1850._poly
+    _initvalue = 0x00
+    _xor_output = 0x00
+
+
+# Byte-wise lookup table of CRC-8/SAE-J1850 (crccheck's bit-serial loop costs about 12 us per
+# frame here, the table 1 us; test_can_codec checks both agree).
+_CRC8_TABLE = tuple(_Crc8SaeJ1850Register.calc(bytes([b])) for b in range(256))
+
+
 def frame_checksum(frame_id: int, payload: bytes) -> int:
     """Checksum byte (byte 7) of a frame: CRC-8/SAE-J1850 over ID and payload bytes 0..6.
 
@@ -154,7 +168,10 @@ def frame_checksum(frame_id: int, payload: bytes) -> int:
         raise ValueError(f"frame_id: 0x{frame_id:X} is not an 11-bit ID")
     if len(payload) < FRAME_LENGTH - 1:
         raise ValueError(f"payload: need at least {FRAME_LENGTH - 1} bytes, got {len(payload)}")
-    return Crc8SaeJ1850.calc(frame_id.to_bytes(2, "big") + bytes(payload[: FRAME_LENGTH - 1]))
+    crc, table = Crc8SaeJ1850._initvalue, _CRC8_TABLE
+    for byte in (frame_id >> 8, frame_id & 0xFF, *payload[: FRAME_LENGTH - 1]):
+        crc = table[crc ^ byte]
+    return crc ^ Crc8SaeJ1850._xor_output
 
 
 def _wheel_label(index: int) -> str:

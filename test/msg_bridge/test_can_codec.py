@@ -226,6 +226,14 @@ def test_crc_is_sae_j1850():
     )
 
 
+def test_table_crc_equals_crccheck_on_random_frames():
+    rng = np.random.default_rng(3)
+    for _ in range(5000):
+        frame_id = int(rng.integers(0, 0x800))
+        payload = bytes(rng.integers(0, 256, 8, dtype=np.uint8))
+        assert frame_checksum(frame_id, payload) == Crc8SaeJ1850.calc(frame_id.to_bytes(2, "big") + payload[:7])
+
+
 @pytest.mark.parametrize(
     "make",
     [
