@@ -10,10 +10,11 @@ Those in-process subscribers take no DDS subscription on that topic, so they see
 exactly once. Callbacks must not modify the message they receive, nor keep it after they return
 (a publisher may refill the same object for its next message: path_preprocessor's horizon).
 
-DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) is deferred while a
-callback that came in over DDS runs: every subscription callback of a composed process runs in
-a `batch()`, and the messages its chain published go out on DDS when it returns. The in-process
-chain to the CAN frames therefore runs first.
+DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) and the garbage
+collector's automatic runs are deferred while a callback that came in over DDS runs: every
+subscription callback of a composed process runs in a `batch()`, and the messages its chain
+published go out on DDS when it returns. The in-process chain to the CAN frames therefore runs
+first.
 
 Not handed over: topics of publishers that publish from their own thread (the plant simulator's
 loop), whose callbacks would otherwise run outside the executor thread.
@@ -26,6 +27,7 @@ the publishing callback (and, like any callback exception, ends the process).
 """
 from __future__ import annotations
 
+import gc
 from collections import defaultdict
 from contextlib import contextmanager
 
@@ -61,15 +63,21 @@ def active() -> bool:
 
 @contextmanager
 def batch():
-    """Hold back the DDS side of LocalPublisher.publish until the outermost batch ends."""
+    """Hold back the DDS side of LocalPublisher.publish until the outermost batch ends. The
+    garbage collector's automatic runs are held back too (a collection triggered inside the
+    chain would delay its CAN frames); they resume, if due, once the chain is done."""
     global _pending
     if _pending is not None:
         yield
         return
     _pending = []
+    collecting = gc.isenabled()
+    gc.disable()
     try:
         yield
     finally:
+        if collecting:
+            gc.enable()
         pending, _pending = _pending, None
         for publisher, msg in pending:
             publisher.publish(msg)

@@ -1,5 +1,6 @@
 """Intra-process hand-over of composed nodes: wheel_angles + can_bridge in one process get each
 command once, without DDS between them, while other processes still see every message on DDS."""
+import gc
 import os
 
 import pytest
@@ -89,3 +90,19 @@ def test_dds_side_is_held_back_until_the_outermost_batch_ends(composed):
         assert dds.sent == ["a", "b", "c"] and seen[-1] == ("c", 2)
     finally:
         sub.destroy()
+
+
+def test_automatic_garbage_collection_waits_for_the_outermost_batch():
+    assert gc.isenabled()
+    with intra_process.batch():
+        with intra_process.batch():
+            assert not gc.isenabled()
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    gc.disable()   # a process that runs without automatic collection keeps it off
+    try:
+        with intra_process.batch():
+            pass
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
