@@ -63,10 +63,19 @@ def icr(theta_R: float, beta_R: float) -> tuple[float, float]:
     return -cot * sb, cot * cb
 
 
+def _trig(theta, beta):
+    """sin/cos of theta_R and beta_R, shaped to broadcast against the wheels' axis: Python floats
+    for scalar inputs (the controller's and wheel_angles' per-cycle call: no 0-d array
+    overhead; math.sin/cos give numpy's values), else arrays of shape (..., 1)."""
+    if theta.ndim == 0 and beta.ndim == 0:
+        t, b = float(theta), float(beta)
+        return math.sin(t), math.cos(t), math.sin(b), math.cos(b)
+    return np.sin(theta)[..., None], np.cos(theta)[..., None], np.sin(beta)[..., None], np.cos(beta)[..., None]
+
+
 def _angle_terms(theta, beta, pos):
     """Numerator and denominator of tan(delta), both scaled by cos(theta_R) > 0; shape (..., n)."""
-    st, ct = np.sin(theta)[..., None], np.cos(theta)[..., None]
-    sb, cb = np.sin(beta)[..., None], np.cos(beta)[..., None]
+    st, ct, sb, cb = _trig(theta, beta)
     x, y = pos[:, 0], pos[:, 1]
     num = x * st + sb * ct
     den = cb * ct - y * st
@@ -119,8 +128,7 @@ def wheel_angle_jacobian_unchecked(theta, beta, pos) -> np.ndarray:
     norm2 = num * num + den * den
     singular = norm2 < _SINGULAR_EPS**2
     inv = np.where(singular, 0.0, 1.0 / np.where(singular, 1.0, norm2))
-    st, ct = np.sin(theta)[..., None], np.cos(theta)[..., None]
-    sb, cb = np.sin(beta)[..., None], np.cos(beta)[..., None]
+    st, ct, sb, cb = _trig(theta, beta)
     x, y = pos[:, 0], pos[:, 1]
     d_theta = (x * cb + y * sb) * inv
     d_beta = ct * (ct + st * (x * sb - y * cb)) * inv
