@@ -64,9 +64,10 @@ plant_simulator:
     # [s (wall)] sim mode: wait this long for a period's command, then count the period as dropped
     lockstep_timeout: 0.5
     startup_timeout: 30.0                    # [s (wall)] wait at most this long for wait_for_topics (0: start at once)
-    # [-] topics that need a publisher and a subscriber before the run starts
+    # [-] topics that need a publisher and subscribers before the run starts
     wait_for_topics: [/awoisv/frenet_state, /awoisv/reference_horizon, /awoisv/steer_cmd,
                       /awoisv/speed_cmd, /awoisv/wheel_cmd]
+    min_topic_subscribers: 1                 # [-] subscribers each wait_for_topics topic needs before the run starts (the HIL runner: 2, its node and the recorder)
     min_odom_subscribers: 1                  # [-] subscribers /odom needs before the run starts
     min_clock_subscribers: 0                 # [-] sim mode: subscribers /clock needs before the run starts (the sim-time nodes)
     min_ground_truth_subscribers: 0          # [-] subscribers /awoisv/ground_truth needs before the run starts (the recorder, so the bag holds the truth from the first period)

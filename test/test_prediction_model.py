@@ -41,6 +41,15 @@ def test_single_point_linearization_equals_the_batched_one(frenet_model, speed):
     assert not np.array_equal(results[0][1], results[-1][1])
 
 
+def test_single_track_point_linearization_equals_the_batched_one(vehicle):
+    from awoisv_ros.control.cmpc import SingleTrackModel
+    model = SingleTrackModel(vehicle)
+    x, u = np.array([2.0, 0.3, -0.05, 0.01, 0.02]), np.array([0.03, 0.0])
+    f0, a, b = model.linearize(x, u, 0.02, 4.0)
+    for batched, single in zip((f0[0], a[0], b[0]), model.linearize_point(x, u, 0.02, 4.0)):
+        np.testing.assert_array_equal(single, batched)
+
+
 def test_beta_r_rows_agree_with_vbr_model(frenet_model, vehicle):
     x = np.array([0.0, 0.1, 0.05, 0.2, 0.04])
     u = np.array([0.04, 0.25])

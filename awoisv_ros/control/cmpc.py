@@ -23,7 +23,7 @@ MIN_MODEL_SPEED = 0.5  # m/s, the model divides by v
 
 
 class SingleTrackModel:
-    """Linear single-track model with the FrenetModel `linearize` interface."""
+    """Linear single-track model with the FrenetModel `linearize` / `linearize_point` interface."""
 
     def __init__(self, vehicle):
         self.vehicle = vehicle
@@ -57,6 +57,11 @@ class SingleTrackModel:
         f0 = np.array([self.f(x0, u0, k, v) for k in kappa])
         n = kappa.size
         return f0, np.broadcast_to(a, (n, NX, NX)).copy(), np.broadcast_to(b, (n, NX, NU)).copy()
+
+    def linearize_point(self, x0, u0, kappa: float, v: float):
+        """(f0 (NX,), A, B) at one point: `linearize` for a single curvature."""
+        a, b, _ = self.matrices(v)
+        return self.f(x0, u0, kappa, v), a, b
 
 
 class ConventionalMpc(LtvMpc):

@@ -72,7 +72,10 @@ PARAMS = (
           non_negative, ">= 0"),
     Param("wait_for_topics", ["/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
                               "/awoisv/speed_cmd", "/awoisv/wheel_cmd"], "-",
-          "topics that need a publisher and a subscriber before the run starts"),
+          "topics that need a publisher and subscribers before the run starts"),
+    Param("min_topic_subscribers", 1, "-", "subscribers each wait_for_topics topic needs before the run starts "
+          "(the HIL runner: 2, its node and the recorder, so the bag holds them from the first period)",
+          positive, "> 0"),
     Param("min_odom_subscribers", 1, "-", "subscribers /odom needs before the run starts", non_negative, ">= 0"),
     Param("min_clock_subscribers", 0, "-", "sim mode: subscribers /clock needs before the run starts (the "
           "sim-time nodes)", non_negative, ">= 0"),
@@ -245,7 +248,7 @@ class PlantSimulatorNode(Node):
 
     # ---- loop ------------------------------------------------------------------------------------
     def _graph_ready(self) -> bool:
-        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0
+        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) >= self.p["min_topic_subscribers"]
                         for t in self.p["wait_for_topics"])
         clock_ok = self.clock_pub is None or self.clock_pub.get_subscription_count() >= self.p["min_clock_subscribers"]
         truth_ok = self.truth_pub is None or \
