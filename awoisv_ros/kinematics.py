@@ -66,7 +66,8 @@ def icr(theta_R: float, beta_R: float) -> tuple[float, float]:
 def _trig(theta, beta):
     """sin/cos of theta_R and beta_R, shaped to broadcast against the wheels' axis: Python floats
     for scalar inputs (the controller's and wheel_angles' per-cycle call: no 0-d array
-    overhead; math.sin/cos give numpy's values), else arrays of shape (..., 1)."""
+    overhead; with this numpy build math.sin/cos give numpy's values bit for bit, elsewhere
+    within an ulp), else arrays of shape (..., 1)."""
     if theta.ndim == 0 and beta.ndim == 0:
         t, b = float(theta), float(beta)
         return math.sin(t), math.cos(t), math.sin(b), math.cos(b)

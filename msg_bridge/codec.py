@@ -169,7 +169,7 @@ def frame_checksum(frame_id: int, payload: bytes) -> int:
     if len(payload) < FRAME_LENGTH - 1:
         raise ValueError(f"payload: need at least {FRAME_LENGTH - 1} bytes, got {len(payload)}")
     crc, table = Crc8SaeJ1850._initvalue, _CRC8_TABLE
-    for byte in (frame_id >> 8, frame_id & 0xFF, *payload[: FRAME_LENGTH - 1]):
+    for byte in (frame_id >> 8, frame_id & 0xFF, *bytes(payload[: FRAME_LENGTH - 1])):
         crc = table[crc ^ byte]
     return crc ^ Crc8SaeJ1850._xor_output
 

@@ -39,8 +39,10 @@ def test_vectorised_call_matches_scalar_calls():
     theta, beta = theta.reshape(3, 4), beta.reshape(3, 4)
     delta = kin.wheel_angles(theta, beta, POS)
     assert delta.shape == (3, 4, 8)
-    for i, j in itertools.product(range(3), range(4)):
+    jac = kin.wheel_angle_jacobian(theta, beta, POS)
+    for i, j in itertools.product(range(3), range(4)):   # scalar calls take math.sin/cos
         np.testing.assert_array_equal(delta[i, j], kin.wheel_angles(theta[i, j], beta[i, j], POS))
+        np.testing.assert_array_equal(jac[i, j], kin.wheel_angle_jacobian(theta[i, j], beta[i, j], POS))
 
 
 def test_rolling_direction_is_perpendicular_to_icr_radius():

@@ -41,6 +41,17 @@ def test_single_point_linearization_equals_the_batched_one(frenet_model, speed):
     assert not np.array_equal(results[0][1], results[-1][1])
 
 
+def test_model_copies_get_their_own_evaluation_buffer(frenet_model):
+    import copy
+    import pickle
+    x, u = np.array([1.0, 0.2, 0.05, 0.01, 0.02]), np.array([0.02, 0.1])
+    expected = frenet_model.linearize_point(x, u, 0.01, 5.0)
+    for clone in (copy.deepcopy(frenet_model), pickle.loads(pickle.dumps(frenet_model))):
+        assert clone._point_buffer is not frenet_model._point_buffer
+        for a, b in zip(clone.linearize_point(x, u, 0.01, 5.0), expected):
+            np.testing.assert_array_equal(a, b)
+
+
 def test_single_track_point_linearization_equals_the_batched_one(vehicle):
     from awoisv_ros.control.cmpc import SingleTrackModel
     model = SingleTrackModel(vehicle)

@@ -82,16 +82,28 @@ class FrenetModel:
         self.jacobian = ca.Function("frenet_jac", [x, u, p],
                                     [f, ca.jacobian(f, x), ca.jacobian(f, u)])
         self._jac_maps: dict[int, ca.Function] = {}
-        dense = ca.Function("frenet_jac_dense", [x, u, p],
-                            [f, ca.densify(ca.jacobian(f, x)), ca.densify(ca.jacobian(f, u))])
-        # inputs are copied into, and results read from, these arrays; the buffer keeps views of them
+        self._jac_dense = ca.Function("frenet_jac_dense", [x, u, p],
+                                      [f, ca.densify(ca.jacobian(f, x)), ca.densify(ca.jacobian(f, u))])
+        self._bind_point_buffer()
+
+    def _bind_point_buffer(self) -> None:
+        """casadi evaluation buffer of linearize_point: inputs are copied into, and results read
+        from, these arrays (the buffer keeps views of them). One per model: not re-entrant."""
         self._point_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
         self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU))
-        self._point_buffer, self._point_eval = dense.buffer()
+        self._point_buffer, self._point_eval = self._jac_dense.buffer()
         for i, array in enumerate(self._point_in):
             self._point_buffer.set_arg(i, memoryview(array))
         for i, array in enumerate(self._point_out):
             self._point_buffer.set_res(i, memoryview(array))
+
+    def __getstate__(self):   # the buffer is a native object: rebuilt on unpickling / copying
+        return {k: v for k, v in self.__dict__.items()
+                if k not in ("_point_in", "_point_out", "_point_buffer", "_point_eval")}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind_point_buffer()
 
     @staticmethod
     def parameters(kappa, v) -> np.ndarray:

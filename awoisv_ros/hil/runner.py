@@ -136,7 +136,7 @@ def overrides(opts: HilOptions, mode: str, run_dir: Path) -> dict:
                        "stats_file": str(run_dir / "can_bridge_stats.json")},
         "plant_simulator": {"use_sim_time": False, "scenario": opts.scenario, "speed": float(opts.speed or 0.0),
                             "time_mode": "realtime" if opts.realtime else "sim", "can_interface": iface,
-                            "can_channel": channel, "min_odom_subscribers": 3, "min_topic_subscribers": 2,
+                            "can_channel": channel, "min_odom_subscribers": 3, "wait_for_recorder": True,
                             "min_clock_subscribers": 5 if sim else 0, "min_ground_truth_subscribers": 1,
                             "stats_file": str(run_dir / "plant_stats.json")},
         "recorder": {"use_sim_time": sim, "bag_path": str(run_dir / "bag"), "metadata": meta},

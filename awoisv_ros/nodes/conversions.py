@@ -161,9 +161,9 @@ def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajecto
     message. Its publisher must be done with it: a DDS publish has serialised it already, and an
     in-process subscriber must not keep it beyond its callback (intra_process.py).
     """
-    table = np.column_stack([horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref,
-                             np.broadcast_to(np.asarray(v_cmd, dtype=float), horizon.s.shape),
-                             horizon.psi_path])
+    table = np.ascontiguousarray(np.column_stack([
+        horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref,
+        np.broadcast_to(np.asarray(v_cmd, dtype=float), horizon.s.shape), horizon.psi_path]), dtype=np.float64)
     values = array.array("d", table.tobytes())   # row-major: stage k is values[k w:(k + 1) w]
     (stages, width), dt_ns = table.shape, round(horizon.dt * NS)
     msg = reuse
@@ -259,18 +259,22 @@ def joint_state_msg(stamp: Time, names, position, velocity=None) -> JointState:
 
 
 @functools.lru_cache(maxsize=16)
-def _joint_order(msg_names: tuple, names: tuple) -> list[int] | tuple[str, ...]:
-    """Indices of `names` in `msg_names`, or the missing names (a tuple)."""
+def _joint_order(msg_names: tuple, names: tuple) -> tuple[np.ndarray | None, tuple[str, ...]]:
+    """(read-only indices of `names` in `msg_names`, ()) or (None, the missing names)."""
     index = {n: i for i, n in enumerate(msg_names)}
     missing = tuple(n for n in names if n not in index)
-    return missing if missing else [index[n] for n in names]
+    if missing:
+        return None, missing
+    order = np.array([index[n] for n in names], dtype=np.intp)
+    order.flags.writeable = False
+    return order, ()
 
 
 def joint_positions(msg: JointState, names) -> tuple[np.ndarray, np.ndarray | None]:
     """(positions, velocities or None) of `names` in that order; all joints must be present."""
-    order = _joint_order(tuple(msg.name), tuple(names))
-    if isinstance(order, tuple):
-        raise MalformedMessage(f"joint_state name: missing joints {list(order)}")
+    order, missing = _joint_order(tuple(msg.name), tuple(names))
+    if missing:
+        raise MalformedMessage(f"joint_state name: missing joints {list(missing)}")
     if len(msg.position) != len(msg.name):
         raise MalformedMessage(f"joint_state position: {len(msg.position)} values for {len(msg.name)} names")
     pos = np.asarray(msg.position, dtype=float)[order]

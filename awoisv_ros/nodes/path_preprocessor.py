@@ -144,6 +144,9 @@ class PathPreprocessorNode(Node):
         v, beta = pose.v, pose.beta
         horizon = path.horizon(s, horizon_speed(v), p["mpc_period"], p["horizon"])
         v_cmd = path.speed_profile.command(horizon.s)
+        # Refilled in place: safe because each odometry sample comes over DDS in its own callback
+        # (the plant is never handed over in-process), so the previous message was published on
+        # DDS, and decoded by the in-process mpc_solver, before this one is written.
         self._horizon_msg = cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd, reuse=self._horizon_msg)
         self.horizon_pub.publish(self._horizon_msg)
         self.frenet_pub.publish(cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r))

@@ -73,9 +73,8 @@ PARAMS = (
     Param("wait_for_topics", ["/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
                               "/awoisv/speed_cmd", "/awoisv/wheel_cmd"], "-",
           "topics that need a publisher and subscribers before the run starts"),
-    Param("min_topic_subscribers", 1, "-", "subscribers each wait_for_topics topic needs before the run starts "
-          "(the HIL runner: 2, its node and the recorder, so the bag holds them from the first period)",
-          positive, "> 0"),
+    Param("wait_for_recorder", False, "-", "also wait until the node 'recorder' subscribes to each "
+          "wait_for_topics topic (the HIL runner: true, so the bag holds them from the first period)"),
     Param("min_odom_subscribers", 1, "-", "subscribers /odom needs before the run starts", non_negative, ">= 0"),
     Param("min_clock_subscribers", 0, "-", "sim mode: subscribers /clock needs before the run starts (the "
           "sim-time nodes)", non_negative, ">= 0"),
@@ -248,13 +247,19 @@ class PlantSimulatorNode(Node):
 
     # ---- loop ------------------------------------------------------------------------------------
     def _graph_ready(self) -> bool:
-        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) >= self.p["min_topic_subscribers"]
+        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0 and self._recorder_on(t)
                         for t in self.p["wait_for_topics"])
         clock_ok = self.clock_pub is None or self.clock_pub.get_subscription_count() >= self.p["min_clock_subscribers"]
         truth_ok = self.truth_pub is None or \
             self.truth_pub.get_subscription_count() >= self.p["min_ground_truth_subscribers"]
         return topics_ok and clock_ok and truth_ok and \
             self.odom_pub.get_subscription_count() >= self.p["min_odom_subscribers"]
+
+    def _recorder_on(self, topic: str) -> bool:
+        """The recorder subscribes to `topic` (or is not waited for). By node name: subscriptions
+        between composed nodes are in-process and do not show in the DDS subscriber count."""
+        return not self.p["wait_for_recorder"] or \
+            any(info.node_name == "recorder" for info in self.get_subscriptions_info_by_topic(topic))
 
     def _wait_ready(self) -> None:
         if self.p["startup_timeout"] == 0:

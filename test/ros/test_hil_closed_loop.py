@@ -120,3 +120,19 @@ def test_real_time_run_is_paced_by_the_wall_clock_and_logs_latency(tmp_path):
     assert 0.5 <= plant["real_time_factor"] <= 1.02        # never faster than real time
     assert result.latency["samples"] >= 100                 # odometry stamp -> DriveCmd sent, per cycle
     assert 0.0 < result.latency["median_ms"] < 200.0
+
+
+def test_composed_tracker_run_starts_without_waiting_out_the_startup_timeout(tmp_path):
+    """The plant waits for the recorder on the tracker topics; composed nodes subscribe to each
+    other in-process, so only the recorder shows on DDS: the run must not stall at the start."""
+    result = run_hil(HilOptions(scenario="case3", duration=3.0, out=str(tmp_path), domain_id=84, report=False,
+                                compose_tracker=True), log=lambda *a: None)
+    assert result.finished and not result.deaths, (result.deaths, result.errors)
+    assert set(result.exit_codes) == {"recorder", "tracker", "plant_simulator"}
+    plant_log = (Path(result.run_dir) / "logs" / "plant_simulator.log").read_text()
+    assert "startup_timeout" not in plant_log
+    run = read_run(result.bag)
+    samples = run.counts["/odom"]
+    assert samples >= 3.0 / 0.02
+    for topic in ("/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd", "/awoisv/wheel_cmd"):
+        assert run.counts.get(topic, 0) >= samples - 1, topic  # recorded from the first period on

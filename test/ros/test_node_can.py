@@ -197,17 +197,17 @@ def test_plant_topic_mode_steps_per_wheel_command_and_times_out(ros, collect, di
     assert node.link.timeouts == 1
 
 
-def test_plant_start_waits_for_the_required_subscribers_of_each_topic(ros):
+def test_plant_start_waits_for_the_recorder_on_each_topic(ros):
     node = ros.add(PlantSimulatorNode(context=ros.context, parameter_overrides=[
         Parameter("can_interface", value="virtual"), Parameter("can_channel", value=f"test_wait_{os.getpid()}"),
-        Parameter("startup_timeout", value=30.0), Parameter("wait_for_topics", value=["/test_wait/topic"]),
-        Parameter("min_topic_subscribers", value=2), Parameter("min_odom_subscribers", value=0),
-        Parameter("scenario", value="case1")]))
+        Parameter("startup_timeout", value=30.0), Parameter("settle_time", value=0.0),
+        Parameter("wait_for_topics", value=["/test_wait/topic"]), Parameter("wait_for_recorder", value=True),
+        Parameter("min_odom_subscribers", value=0), Parameter("scenario", value="case1")]))
     test = ros.node("wait_test")
     test.create_publisher(Vector3Stamped, "/test_wait/topic", 1)
     test.create_subscription(Vector3Stamped, "/test_wait/topic", lambda m: None, 1)
     assert ros.spin_until(lambda: node.count_subscribers("/test_wait/topic") == 1, 10.0)
-    ros.spin_for(0.3)
-    assert not node._graph_ready() and node.ticks == 0      # one subscriber of two: not started
-    test.create_subscription(Vector3Stamped, "/test_wait/topic", lambda m: None, 1)
-    assert ros.spin_until(lambda: node.ticks > 0, 10.0)     # the second one (the recorder's) starts it
+    ros.spin_for(0.5)
+    assert not node._graph_ready() and node.ticks == 0      # a subscriber, but not the recorder: waiting
+    ros.node("recorder").create_subscription(Vector3Stamped, "/test_wait/topic", lambda m: None, 1)
+    assert ros.spin_until(lambda: node.ticks > 0, 10.0)     # the recorder's subscription starts the run
