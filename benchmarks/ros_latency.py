@@ -106,7 +106,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
         "cpu_ms_per_period": {k: round(v / ticks * 1e3, 3) for k, v in result.cpu_s.items()},
         "load_average_1min": [round(load_before[0], 2), round(load_after[0], 2)], "cpus": os.cpu_count(),
-        "cpu_latency_request": result.cpu_latency_request,
+        "cpu_latency_request": result.cpu_latency_request, "tracker_scheduling": result.tracker_scheduling,
         "niceness": niceness if os.geteuid() == 0 or niceness >= 0 else 0,
         "node_deaths": result.deaths, "run_dir": result.run_dir,
     }
@@ -153,7 +153,8 @@ def main(argv=None) -> int:
               f"{lat.get('p99_ms', float('nan')):.2f} ms, max {lat.get('max_ms', float('nan')):.2f} ms "
               f"(ROS layer without the controller step: median {ros.get('median_ms', float('nan')):.2f} ms; "
               f"from odometry-in: median {rin.get('median_ms', float('nan')):.2f}, p99 "
-              f"{rin.get('p99_ms', float('nan')):.2f} ms); CPU latency request {r['cpu_latency_request']}; "
+              f"{rin.get('p99_ms', float('nan')):.2f} ms); CPU latency request {r['cpu_latency_request']}, tracker "
+              f"{r['tracker_scheduling']}; "
               f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
               f"{r['missed_periods']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")

@@ -21,13 +21,28 @@ _PR_SET_PDEATHSIG = 1
 _LIBC = ctypes.CDLL(None, use_errno=True)
 
 
-def _child_setup(niceness: int = 0) -> None:
+def _child_setup(niceness: int = 0, rt_priority: int = 0) -> None:
     _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
     if niceness:
         try:
             os.nice(niceness)
         except OSError:  # raising the priority needs CAP_SYS_NICE: run at the normal priority
             pass
+    if rt_priority:
+        try:   # before exec: every thread the node creates (DDS included) inherits the policy
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+        except OSError:  # needs CAP_SYS_NICE or an RLIMIT_RTPRIO: the parent reports what it got
+            pass
+
+
+def scheduling(pid: int) -> str:
+    """'SCHED_FIFO <priority>' or 'normal' for a running process (its main thread)."""
+    try:
+        if os.sched_getscheduler(pid) == os.SCHED_FIFO:
+            return f"SCHED_FIFO {os.sched_getparam(pid).sched_priority}"
+    except OSError:
+        return "unknown"
+    return "normal"
 
 
 @dataclass
@@ -52,15 +67,16 @@ class ProcessGroup:
     niceness: int = 0          # nice increment of the children (< 0 needs CAP_SYS_NICE)
     procs: dict = field(default_factory=dict)
 
-    def start(self, name: str, argv: list, extra_niceness: int = 0) -> Managed:
-        """Start `argv` as process `name` at nice increment niceness + extra_niceness."""
+    def start(self, name: str, argv: list, extra_niceness: int = 0, rt_priority: int = 0) -> Managed:
+        """Start `argv` as process `name` at nice increment niceness + extra_niceness, or with the
+        real-time policy SCHED_FIFO at `rt_priority` (1-99; 0: normal scheduling) if permitted."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log = self.log_dir / f"{name}.log"
         niceness = self.niceness + extra_niceness
         with open(log, "wb") as fh:
             popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      env=self.env, start_new_session=True,
-                                     preexec_fn=lambda: _child_setup(niceness))
+                                     preexec_fn=lambda: _child_setup(niceness, rt_priority))
         proc = Managed(name, list(argv), log, popen)
         self.procs[name] = proc
         return proc

@@ -29,13 +29,18 @@ from msg_bridge import DEFAULT_UDP_GROUP
 
 from ..nodes.params import MPC_FILE, NODES_FILE
 from . import isolation, pm_qos
-from .processes import ProcessGroup, ShmTracker
+from .processes import ProcessGroup, ShmTracker, scheduling
 
 TRACKER = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
 # Real time: extra nice increments of the processes that are not the device under test. On a HIL
 # bench the vehicle model runs on its own real-time target and the logger on the host; here they
 # share two cores with the tracker, so the scheduler favours the tracker's odometry -> CAN chain.
 BACKGROUND_NICENESS = {"recorder": 10, "plant_simulator": 5}
+# Real time: the tracker's processes run under SCHED_FIFO at this priority when permitted (root
+# or an RLIMIT_RTPRIO), the standard set-up of a real-time control loop on Linux. Measured here
+# (composed, 40 s): without it the plant's CAN reader thread, woken by each command frame,
+# preempted the tracker between its five sends (0.43 ms median for the sends, 0.16 ms with it).
+TRACKER_RT_PRIORITY = 10
 START_ORDER = ("recorder", *TRACKER, "plant_simulator")
 MODES = ("auto", "netns", "inprocess", "socketcan")
 
@@ -60,6 +65,7 @@ class HilOptions:
     failure_grace: float = 3.0
     niceness: int = 0                    # nice increment of the node processes (< 0 needs root)
     low_latency: bool = True             # real time: hold a 0 us CPU wake-up latency request (needs root)
+    rt_priority: int = TRACKER_RT_PRIORITY   # real time: SCHED_FIFO priority of the tracker (0: off)
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
 
@@ -83,6 +89,7 @@ class HilResult:
     latency: dict
     metrics: dict | None
     cpu_latency_request: str = "off"   # real time: PM QoS wake-up latency request (hil/pm_qos.py)
+    tracker_scheduling: str = "normal"   # real time: what the tracker processes got (SCHED_FIFO n / normal)
 
     @property
     def ok(self) -> bool:
@@ -247,6 +254,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     from ..frenet import load_scenario
 
     mode = resolve_mode(opts.can)
+    if not 0 <= opts.rt_priority <= 99:
+        raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
     scenario = load_scenario(opts.scenario, speed=opts.speed)
     sim_end = opts.duration or scenario.max_time
     timeout = opts.timeout or (sim_end + 60.0 if opts.realtime else 60.0 + 5.0 * sim_end)
@@ -266,7 +275,14 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         f"isolation {mode}, ROS_DOMAIN_ID {domain}, run dir {run_dir}")
     for name, nodes in groups:
         extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
-        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra)
+        rt = opts.rt_priority if opts.realtime and set(nodes) <= set(TRACKER) else 0
+        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
+    tracker_procs = [name for name, nodes in groups if set(nodes) <= set(TRACKER)]
+    tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
+    if opts.realtime:
+        log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}"
+            + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
+               " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
     monitor = _Monitor(domain)
     plant_proc = next(name for name, nodes in groups if "plant_simulator" in nodes)
     deaths, killed, interrupted = [], False, False
@@ -337,7 +353,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
                        + (["interrupted"] if interrupted else []),
                        removed, sorted(shm.candidates()), plant, cpu,
-                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request)
+                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling)
     if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
         from ..bag.report import report
 
@@ -367,6 +383,9 @@ def main(argv=None) -> int:
                     help="run path_preprocessor, mpc_solver, wheel_angles, can_bridge in one process")
     ap.add_argument("--no-low-latency", action="store_true",
                     help="real time: do not request low CPU wake-up latency (/dev/cpu_dma_latency)")
+    ap.add_argument("--rt-priority", type=int, default=TRACKER_RT_PRIORITY,
+                    help=f"real time: SCHED_FIFO priority 1-99 of the tracker processes, 0 = normal scheduling "
+                         f"(default {TRACKER_RT_PRIORITY}; needs root or an RLIMIT_RTPRIO)")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true")
     args = ap.parse_args(argv)
@@ -375,7 +394,7 @@ def main(argv=None) -> int:
     opts = HilOptions(scenario=args.scenario, controller=args.controller, speed=args.speed, duration=args.duration,
                       realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
                       domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
-                      timeout=args.timeout, low_latency=not args.no_low_latency)
+                      timeout=args.timeout, low_latency=not args.no_low_latency, rt_priority=args.rt_priority)
     try:
         result = run_hil(opts)
     except ValueError as exc:

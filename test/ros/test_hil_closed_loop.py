@@ -120,6 +120,8 @@ def test_real_time_run_is_paced_by_the_wall_clock_and_logs_latency(tmp_path):
     assert 0.5 <= plant["real_time_factor"] <= 1.02        # never faster than real time
     assert result.latency["samples"] >= 100                 # odometry stamp -> DriveCmd sent, per cycle
     assert 0.0 < result.latency["median_ms"] < 200.0
+    # the tracker's processes run under SCHED_FIFO where permitted (root here), else normally
+    assert result.tracker_scheduling == ("SCHED_FIFO 10" if os.geteuid() == 0 else "normal")
 
 
 def test_composed_tracker_run_starts_without_waiting_out_the_startup_timeout(tmp_path):

@@ -1,6 +1,7 @@
 """HIL runner plumbing: traffic isolation modes, node environment, overrides, shared-memory clean-up,
 and a measurement that localhost-only DDS discovery sends nothing to a non-loopback interface."""
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -11,7 +12,7 @@ import pytest
 import yaml
 
 from awoisv_ros.hil import isolation
-from awoisv_ros.hil.processes import SHM_DIR, ShmTracker
+from awoisv_ros.hil.processes import SHM_DIR, ProcessGroup, ShmTracker, scheduling
 from awoisv_ros.hil.runner import HilOptions, _groups, overrides, resolve_mode
 
 
@@ -131,3 +132,15 @@ def test_localhost_discovery_sends_nothing_off_loopback(tmp_path):
     # so the measurement would see a leak
     _, tx_subnet = _dds_pair_tx_packets(tmp_path, "SUBNET")
     assert tx_subnet > 0
+
+
+def test_process_group_starts_real_time_children_where_permitted(tmp_path):
+    group = ProcessGroup(dict(os.environ), tmp_path)
+    probe = [sys.executable, "-c", "import os; print(os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)"]
+    for name, rt in (("plain", 0), ("fifo", 7)):
+        group.start(name, probe, rt_priority=rt).popen.wait(timeout=30)
+    assert (tmp_path / "plain.log").read_text().split() == [str(os.SCHED_OTHER), "0"]
+    fifo = (tmp_path / "fifo.log").read_text().split()
+    permitted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 7
+    assert fifo == ([str(os.SCHED_FIFO), "7"] if permitted else [str(os.SCHED_OTHER), "0"])
+    assert scheduling(os.getpid()) == "normal"
