@@ -33,7 +33,7 @@ import yaml
 
 from awoisv_ros.bag.reader import read_run
 from awoisv_ros.hil import isolation
-from awoisv_ros.hil.runner import HilOptions, run_hil
+from awoisv_ros.hil.runner import TRACKER_RT_PRIORITY, HilOptions, run_hil
 
 TARGETS = {"median_ms": 3.0, "p99_ms": 10.0, "missed_periods": 0}
 # A closed circuit (so the run lasts as long as asked: case3 ends after about 85 s): two 50 m
@@ -68,10 +68,11 @@ def _stats(values_ms) -> dict:
 
 
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
-            niceness: int = 0) -> dict:
+            niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY) -> dict:
     load_before = os.getloadavg()
     result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
-                                report=False, compose_tracker=compose_tracker, niceness=niceness),
+                                report=False, compose_tracker=compose_tracker, niceness=niceness,
+                                rt_priority=rt_priority),
                      log=lambda *a: None)
     load_after = os.getloadavg()
     stats_file = Path(result.run_dir) / "can_bridge_stats.json"
@@ -123,6 +124,9 @@ def main(argv=None) -> int:
     ap.add_argument("--nice", type=int, default=0,
                     help="nice increment of the node processes, e.g. -5 to favour the loop over background "
                          "load (negative values need root; CFS, not a real-time scheduler)")
+    ap.add_argument("--rt-priority", type=int, default=TRACKER_RT_PRIORITY,
+                    help=f"SCHED_FIFO priority of the tracker processes, 0 = normal scheduling (default "
+                         f"{TRACKER_RT_PRIORITY}; needs root or an RLIMIT_RTPRIO)")
     ap.add_argument("--layout", choices=("separate", "composed", "both"), default="both",
                     help="separate: every node its own process; composed: path_preprocessor..can_bridge in "
                          "one process (in-process hand-over), recorder and plant separate; both (default)")
@@ -137,8 +141,8 @@ def main(argv=None) -> int:
     if args.scenario == "circuit":
         args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))
     layouts = {"separate": [False], "composed": [True], "both": [False, True]}[args.layout]
-    runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice)
-            for composed in layouts]
+    runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice,
+                    args.rt_priority) for composed in layouts]
     for r in runs:
         for key, lat in (("meets_targets", r["latency"]),
                          ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):
