@@ -74,9 +74,10 @@ def _trig(theta, beta):
     return np.sin(theta)[..., None], np.cos(theta)[..., None], np.sin(beta)[..., None], np.cos(beta)[..., None]
 
 
-def _angle_terms(theta, beta, pos):
-    """Numerator and denominator of tan(delta), both scaled by cos(theta_R) > 0; shape (..., n)."""
-    st, ct, sb, cb = _trig(theta, beta)
+def _angle_terms(trig, pos):
+    """Numerator and denominator of tan(delta), both scaled by cos(theta_R) > 0; shape (..., n).
+    trig: _trig(theta_R, beta_R)."""
+    st, ct, sb, cb = trig
     x, y = pos[:, 0], pos[:, 1]
     num = x * st + sb * ct
     den = cb * ct - y * st
@@ -99,7 +100,7 @@ def wheel_angles(theta_R, beta_R, wheel_positions, previous=None) -> np.ndarray:
 def wheel_angles_unchecked(theta, beta, pos, previous=None) -> np.ndarray:
     """`wheel_angles` without input validation, for hot loops that already validated."""
     theta, beta = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(beta, dtype=float))
-    num, den = _angle_terms(theta, beta, pos)
+    num, den = _angle_terms(_trig(theta, beta), pos)
     on_line = np.abs(den) < _SINGULAR_EPS
     safe_den = np.where(on_line, 1.0, den)
     delta = np.arctan(num / safe_den)
@@ -125,11 +126,12 @@ def wheel_angle_jacobian(theta_R, beta_R, wheel_positions) -> np.ndarray:
 def wheel_angle_jacobian_unchecked(theta, beta, pos) -> np.ndarray:
     """`wheel_angle_jacobian` without input validation, for hot loops that already validated."""
     theta, beta = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(beta, dtype=float))
-    num, den = _angle_terms(theta, beta, pos)
+    trig = _trig(theta, beta)
+    num, den = _angle_terms(trig, pos)
     norm2 = num * num + den * den
     singular = norm2 < _SINGULAR_EPS**2
     inv = np.where(singular, 0.0, 1.0 / np.where(singular, 1.0, norm2))
-    st, ct, sb, cb = _trig(theta, beta)
+    st, ct, sb, cb = trig
     x, y = pos[:, 0], pos[:, 1]
     d_theta = (x * cb + y * sb) * inv
     d_beta = ct * (ct + st * (x * sb - y * cb)) * inv

@@ -67,6 +67,12 @@ def _stats(values_ms) -> dict:
             "max_ms": float(a.max())}
 
 
+def _stats_file(run_dir, name: str) -> dict:
+    """A node's stats JSON in the run directory ({} if the node wrote none)."""
+    path = Path(run_dir) / name
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY) -> dict:
     load_before = os.getloadavg()
@@ -75,11 +81,9 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
                                 rt_priority=rt_priority),
                      log=lambda *a: None)
     load_after = os.getloadavg()
-    stats_file = Path(result.run_dir) / "can_bridge_stats.json"
-    can = json.loads(stats_file.read_text()) if stats_file.is_file() else {}
+    can = _stats_file(result.run_dir, "can_bridge_stats.json")
     latency = dict(zip(can.get("latency_stamp_ns", []), can.get("latency_ms", [])))
-    pre_file = Path(result.run_dir) / "path_preprocessor_stats.json"
-    pre = json.loads(pre_file.read_text()) if pre_file.is_file() else {}
+    pre = _stats_file(result.run_dir, "path_preprocessor_stats.json")
     received = dict(zip(pre.get("odom_stamp_ns", []), pre.get("receive_ns", [])))
     run = read_run(result.bag)
     status = run.get("/awoisv/mpc_status")

@@ -273,11 +273,11 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     groups = _groups(mode, opts.compose_tracker)
     log(f"awoisv-hil: {opts.scenario} / {opts.controller}, {'real time' if opts.realtime else 'sim time'}, "
         f"isolation {mode}, ROS_DOMAIN_ID {domain}, run dir {run_dir}")
+    tracker_procs = [name for name, nodes in groups if set(nodes) <= set(TRACKER)]
     for name, nodes in groups:
         extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
-        rt = opts.rt_priority if opts.realtime and set(nodes) <= set(TRACKER) else 0
+        rt = opts.rt_priority if opts.realtime and name in tracker_procs else 0
         procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
-    tracker_procs = [name for name, nodes in groups if set(nodes) <= set(TRACKER)]
     tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
     if opts.realtime:
         log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}"

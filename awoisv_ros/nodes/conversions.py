@@ -41,6 +41,7 @@ def stamp_from_ns(t_ns: int) -> Time:
 
 
 def ns_from_stamp(stamp) -> int:
+    """Nanoseconds of a builtin_interfaces Time or Duration (sec, nanosec)."""
     return int(stamp.sec) * NS + int(stamp.nanosec)
 
 
@@ -167,7 +168,7 @@ def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajecto
     values = array.array("d", table.tobytes())   # row-major: stage k is values[k w:(k + 1) w]
     (stages, width), dt_ns = table.shape, round(horizon.dt * NS)
     msg = reuse
-    if msg is None or len(msg.points) != stages or _duration_ns(msg.points[1].time_from_start) != dt_ns:
+    if msg is None or len(msg.points) != stages or ns_from_stamp(msg.points[1].time_from_start) != dt_ns:
         msg = JointTrajectory()
         msg.joint_names = list(HORIZON_JOINTS)
         msg.points = [JointTrajectoryPoint(time_from_start=Duration(sec=k * dt_ns // NS, nanosec=k * dt_ns % NS))
@@ -177,10 +178,6 @@ def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajecto
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     return msg
-
-
-def _duration_ns(d: Duration) -> int:
-    return d.sec * NS + d.nanosec
 
 
 def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
