@@ -67,6 +67,7 @@ plant_simulator:
     # [-] topics that need a publisher and subscribers before the run starts
     wait_for_topics: [/awoisv/frenet_state, /awoisv/reference_horizon, /awoisv/steer_cmd,
                       /awoisv/speed_cmd, /awoisv/wheel_cmd]
+    min_topic_subscribers: 1                 # [-] DDS subscribers each wait_for_topics topic needs before the run starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)
     wait_for_recorder: false                 # [-] also wait until the node 'recorder' subscribes to each wait_for_topics topic (the HIL runner: true)
     min_odom_subscribers: 1                  # [-] subscribers /odom needs before the run starts
     min_clock_subscribers: 0                 # [-] sim mode: subscribers /clock needs before the run starts (the sim-time nodes)

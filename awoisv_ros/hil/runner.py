@@ -143,7 +143,13 @@ def overrides(opts: HilOptions, mode: str, run_dir: Path) -> dict:
                        "stats_file": str(run_dir / "can_bridge_stats.json")},
         "plant_simulator": {"use_sim_time": False, "scenario": opts.scenario, "speed": float(opts.speed or 0.0),
                             "time_mode": "realtime" if opts.realtime else "sim", "can_interface": iface,
-                            "can_channel": channel, "min_odom_subscribers": 3, "wait_for_recorder": True,
+                            # /odom: path_preprocessor, wheel_angles, recorder and the runner's monitor;
+                            # composed nodes subscribe to each other in-process, invisible on DDS
+                            "can_channel": channel, "min_odom_subscribers": 4, "wait_for_recorder": True,
+                            "min_topic_subscribers": 1 if opts.compose_tracker else 2,
+                            # endpoint matching between the other processes is not visible from the
+                            # plant; DDS discovery takes up to ~3 s here under load
+                            "settle_time": 2.0,
                             "min_clock_subscribers": 5 if sim else 0, "min_ground_truth_subscribers": 1,
                             "stats_file": str(run_dir / "plant_stats.json")},
         "recorder": {"use_sim_time": sim, "bag_path": str(run_dir / "bag"), "metadata": meta},
@@ -288,7 +294,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     deaths, killed, interrupted = [], False, False
     monitor_errors, sim_time = {}, 0.0
     t0 = time.monotonic()
-    t_fail = None
+    t_fail = t_over = None
     cpu_start = None
     previous_term = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
@@ -321,7 +327,11 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
             if t_fail is not None and time.monotonic() - t_fail > opts.failure_grace:
                 break
             if opts.duration and sim_time >= opts.duration + 1.0:
-                break
+                # past the duration: give path_preprocessor's 'finished' status the same wall-clock
+                # grace as a failure (at several times real time 1 s of scenario is a few 100 ms)
+                t_over = t_over or time.monotonic()
+                if time.monotonic() - t_over > opts.failure_grace:
+                    break
             if elapsed > timeout:
                 log(f"awoisv-hil: wall timeout {timeout:.0f} s")
                 break

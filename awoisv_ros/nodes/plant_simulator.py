@@ -73,6 +73,9 @@ PARAMS = (
     Param("wait_for_topics", ["/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
                               "/awoisv/speed_cmd", "/awoisv/wheel_cmd"], "-",
           "topics that need a publisher and subscribers before the run starts"),
+    Param("min_topic_subscribers", 1, "-", "DDS subscribers each wait_for_topics topic needs before the run "
+          "starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)",
+          positive, "> 0"),
     Param("wait_for_recorder", False, "-", "also wait until the node 'recorder' subscribes to each "
           "wait_for_topics topic (the HIL runner: true, so the bag holds them from the first period)"),
     Param("min_odom_subscribers", 1, "-", "subscribers /odom needs before the run starts", non_negative, ">= 0"),
@@ -247,7 +250,8 @@ class PlantSimulatorNode(Node):
 
     # ---- loop ------------------------------------------------------------------------------------
     def _graph_ready(self) -> bool:
-        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) > 0 and self._recorder_on(t)
+        topics_ok = all(self.count_publishers(t) > 0 and self.count_subscribers(t) >= self.p["min_topic_subscribers"]
+                        and self._recorder_on(t)
                         for t in self.p["wait_for_topics"])
         clock_ok = self.clock_pub is None or self.clock_pub.get_subscription_count() >= self.p["min_clock_subscribers"]
         truth_ok = self.truth_pub is None or \
