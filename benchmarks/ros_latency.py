@@ -16,7 +16,10 @@ earlier: Case 3 lasts about 85 s) and reports, per control cycle computed by the
   later than the 20 ms period (from the bag and the latency log);
 - missed periods as the plant sees them: 20 ms periods in which the ECU received no complete
   command cycle (these also grow when the plant itself is late: its overruns shorten the next
-  period);
+  period), each attributed to a cause from the plant's timing record: the tracker (no cycle for
+  that state, or one later than the period from its stamp), the plant (it published the state
+  so late after its tick that the cycle, on time from the stamp, missed the period) or the CAN
+  delivery (the cycle was sent within the period but reached the ECU after it);
 - plant overruns (periods the plant published late), CPU per node and the load average.
 Targets (issue 4): median <= 3 ms, p99 <= 10 ms, zero missed periods.
 """
@@ -73,6 +76,23 @@ def _stats_file(run_dir, name: str) -> dict:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
+def missed_by_cause(events, latency_ms: dict, period_ms: float) -> dict:
+    """Count the plant's missed-period records (plant_stats.json 'timing_events') by cause;
+    latency_ms: odometry stamp (ns) -> latency of its cycle from the stamp to the last frame."""
+    causes = {"tracker": 0, "plant_published_late": 0, "can_delivery": 0}
+    for event in events:
+        if not event["missed"]:
+            continue
+        latency = latency_ms.get(event["stamp_ns"])
+        if latency is None or latency > period_ms:
+            causes["tracker"] += 1
+        elif event["publish_late_ms"] + latency > period_ms:
+            causes["plant_published_late"] += 1
+        else:
+            causes["can_delivery"] += 1
+    return causes
+
+
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY) -> dict:
     load_before = os.getloadavg()
@@ -106,7 +126,10 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "controller_step": _stats([step_ms[s] for s in cycles]),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
-        "missed_periods": plant.get("missed_periods"), "plant_ticks": plant.get("ticks"),
+        "missed_periods": plant.get("missed_periods"),
+        "missed_periods_by_cause": missed_by_cause(plant.get("timing_events", []), latency, period_ms),
+        "missed_period_events": [e for e in plant.get("timing_events", []) if e["missed"]],
+        "plant_ticks": plant.get("ticks"),
         "plant_overruns": plant.get("overruns"), "plant_max_late_ms": plant.get("max_late_ms"),
         "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
         "cpu_ms_per_period": {k: round(v / ticks * 1e3, 3) for k, v in result.cpu_s.items()},
@@ -164,7 +187,7 @@ def main(argv=None) -> int:
               f"{rin.get('p99_ms', float('nan')):.2f} ms); CPU latency request {r['cpu_latency_request']}, tracker "
               f"{r['tracker_scheduling']}; "
               f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
-              f"{r['missed_periods']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
+              f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")
     print(f"written {out}")
     return 0

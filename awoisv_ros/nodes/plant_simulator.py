@@ -47,6 +47,7 @@ from .params import Param, config_path, declare, non_negative, one_of, positive
 from .runtime import main_for
 
 DRIVE_ID = DB.get_message_by_name("DriveCmd").frame_id
+MAX_TIMING_EVENTS = 10_000   # real time: missed-period and overrun records kept for the stats file
 
 PARAMS = (
     Param("scenario", "case3", "-", "scenario whose initial state the plant starts in"),
@@ -106,6 +107,7 @@ class TopicCommandLink:
         self.t_wheels = self.t_speed = None
         self.now = lambda: 0.0
         self.cycle = threading.Event()
+        self.cycle_at = 0.0   # time.monotonic() of the last complete cycle, s
         self.cycles = 0
         self.timeouts = 0
         self.rejected = 0
@@ -121,6 +123,7 @@ class TopicCommandLink:
             return
         self.t_wheels = self.now()
         self.cycles += 1
+        self.cycle_at = time.monotonic()
         self.cycle.set()
 
     def _on_speed(self, msg) -> None:
@@ -159,6 +162,7 @@ class CanCommandLink:
         self.lock = threading.Lock()
         self.now = time.monotonic
         self.cycle = threading.Event()
+        self.cycle_at = 0.0   # time.monotonic() of the last complete cycle, s
         self.cycles = 0
         self._running = True
         self._thread = threading.Thread(target=self._read, name="ecu_rx", daemon=True)
@@ -176,6 +180,7 @@ class CanCommandLink:
                 accepted = self.ecu.feed(msg, self.now())
             if accepted and msg.arbitration_id == DRIVE_ID:
                 self.cycles += 1
+                self.cycle_at = time.monotonic()
                 self.cycle.set()
 
     def command(self, t: float) -> EcuCommand:
@@ -224,6 +229,7 @@ class PlantSimulatorNode(Node):
         self.t_ns = 0
         self.ticks = self.missed = self.overruns = 0
         self.max_late = 0.0
+        self.timing_events: list[dict] = []
         self.wall_start = None
         self.failure = ""
         self.bus = None
@@ -279,7 +285,8 @@ class PlantSimulatorNode(Node):
     def _now_stamp(self):
         return cv.stamp_from_ns(self.t_ns) if self.sim else self.get_clock().now().to_msg()
 
-    def _publish(self, meas) -> None:
+    def _publish(self, meas) -> int:
+        """Publish the state (and /clock); returns the stamp in ns."""
         stamp = self._now_stamp()
         if self.clock_pub is not None:
             self.clock_pub.publish(Clock(clock=stamp))
@@ -290,6 +297,7 @@ class PlantSimulatorNode(Node):
             true = self.plant.state
             self.truth_pub.publish(cv.odometry_msg(stamp, self.p["frame_id"], self.p["child_frame_id"], true.x,
                                                    true.y, true.psi, true.vx, true.vy, true.r))
+        return cv.ns_from_stamp(stamp)
 
     def _advance(self, meas, cmd, duration: float) -> None:
         """Integrate `duration` s with the ECU command `cmd` and the speed loop on `meas`."""
@@ -331,8 +339,9 @@ class PlantSimulatorNode(Node):
         while self._running:
             meas = self.plant.measure()
             self.link.cycle.clear()
+            t_published = time.monotonic()
             try:
-                self._publish(meas)
+                stamp_ns = self._publish(meas)
             except RCLError:  # context shut down (SIGINT/SIGTERM) while the loop was running
                 return
             try:
@@ -342,9 +351,9 @@ class PlantSimulatorNode(Node):
                         break
                     self._advance(meas, self.link.command(self.t_ns * 1e-9), dt)
                 else:
-                    t_pub = next_tick
+                    t_tick = next_tick
                     next_tick += dt
-                    got, held = self._realtime_period(meas, held, t_pub, dt)
+                    got, held = self._realtime_period(meas, held, t_tick, dt)
             except (FloatingPointError, ValueError) as exc:
                 self.failure = str(exc)
                 self.get_logger().error(f"plant stopped: {exc}")
@@ -352,6 +361,9 @@ class PlantSimulatorNode(Node):
             self.missed += int(not got)
             if not self.sim:  # publish the next state on the tick (late: at once, keeping the grid)
                 late = time.monotonic() - next_tick
+                if (late > 0.0 or not got) and len(self.timing_events) < MAX_TIMING_EVENTS:
+                    self.timing_events.append(self._timing_event(stamp_ns, got, t_published - t_tick,
+                                                                 t_published, late))
                 if late > 0.0:
                     self.overruns += 1
                     self.max_late = max(self.max_late, late)
@@ -363,6 +375,17 @@ class PlantSimulatorNode(Node):
             self.ticks += 1
             if self.bus is not None and self.ticks % status_every == 0:
                 self.bus.send(self.link.status_frame(), timeout=0.01)
+
+    def _timing_event(self, stamp_ns: int, got: bool, publish_late: float, t_published: float,
+                      next_late: float) -> dict:
+        """Record of a real-time period that was missed or overran (times in ms): how late the
+        state went out after its tick, when the command cycle arrived after that publication
+        (None: none in the period) and how late the loop was for the next tick."""
+        arrival = self.link.cycle_at - t_published
+        return {"tick": self.ticks, "stamp_ns": stamp_ns, "missed": not got,
+                "publish_late_ms": round(publish_late * 1e3, 3),
+                "cycle_after_publish_ms": round(arrival * 1e3, 3) if got and arrival > 0.0 else None,
+                "next_tick_late_ms": round(max(next_late, 0.0) * 1e3, 3)}
 
     # ---- diagnostics -----------------------------------------------------------------------------
     def stats(self) -> dict:
@@ -391,7 +414,8 @@ class PlantSimulatorNode(Node):
         self._thread.join(timeout=2.0)
         self.link.close()
         if self.p["stats_file"]:
-            Path(self.p["stats_file"]).write_text(json.dumps(self.stats(), indent=1))
+            Path(self.p["stats_file"]).write_text(json.dumps({**self.stats(), "timing_events": self.timing_events},
+                                                             indent=1))
         if self.bus is not None:
             self.bus.shutdown()
 

@@ -1,5 +1,6 @@
 """CAN side of the ROS layer (rclpy, one process, python-can virtual bus): can_bridge encodes the
 commands, plant_simulator's ECU rejects bad frames, times out to the safe state and runs lock-step."""
+import json
 import math
 import os
 
@@ -163,6 +164,39 @@ def test_plant_lock_step_rejects_bad_frames_and_times_out_to_the_safe_state(ros,
     assert outs[qos.GROUND_TRUTH].last.twist.twist.linear.x < v_before
     t_clock = [m.clock.sec + 1e-9 * m.clock.nanosec for m in outs[qos.CLOCK].msgs]
     assert np.all(np.diff(t_clock) > 0) and np.allclose(np.diff(t_clock), 0.02)
+
+
+def test_plant_real_time_records_each_missed_period_with_its_timing(ros, collect, request, tmp_path):
+    channel = f"test_plant_rt_{os.getpid()}_{request.node.name}"
+    stats_file = tmp_path / "plant_stats.json"
+    node = PlantSimulatorNode(context=ros.context, parameter_overrides=[
+        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel),
+        Parameter("time_mode", value="realtime"), Parameter("startup_timeout", value=0.0),
+        Parameter("settle_time", value=0.0), Parameter("scenario", value="case1"),
+        Parameter("stats_file", value=str(stats_file))])
+    ros.add(node)
+    odom = collect(ros.node("plant_rt_test"), qos.ODOM)
+    bus = open_bus("virtual", channel)
+    sender = SteeringCommandSender(bus, 4)
+    try:
+        for _ in range(25):                        # answer each state at once, like the tracker
+            n = len(odom)
+            assert ros.spin_until(lambda: len(odom) > n, 2.0)
+            sender.send(np.zeros(8), 2.0, 1.0)
+        missed0, events0 = node.missed, len(node.timing_events)
+        ros.spin_for(0.5)                          # the sender falls silent: every period is missed
+    finally:
+        bus.shutdown()
+    node.close()
+    silent = [e for e in node.timing_events[events0:] if e["missed"]]
+    assert node.missed - missed0 >= 15 and len(silent) >= node.missed - missed0 - 1
+    assert all(e["cycle_after_publish_ms"] is None and 0.0 <= e["publish_late_ms"] < 20.0 for e in silent)
+    assert np.all(np.diff([e["tick"] for e in silent]) >= 1) and np.all(np.diff([e["stamp_ns"] for e in silent]) > 0)
+    answered = [e for e in node.timing_events[:events0] if e["cycle_after_publish_ms"] is not None]
+    assert all(0.0 < e["cycle_after_publish_ms"] for e in answered)
+    written = json.loads(stats_file.read_text())
+    assert written["missed_periods"] == node.missed
+    assert len(written["timing_events"]) == len(node.timing_events)
 
 
 def test_plant_topic_mode_steps_per_wheel_command_and_times_out(ros, collect, diags):

@@ -1,0 +1,21 @@
+"""benchmarks.ros_latency: attribution of the plant's missed periods to a cause."""
+from benchmarks.ros_latency import missed_by_cause
+
+
+def _event(stamp_ns, publish_late_ms, missed=True):
+    return {"tick": stamp_ns, "stamp_ns": stamp_ns, "missed": missed, "publish_late_ms": publish_late_ms,
+            "cycle_after_publish_ms": None, "next_tick_late_ms": 0.0}
+
+
+def test_missed_periods_are_attributed_to_tracker_plant_or_can_delivery():
+    latency = {1: 3.0, 2: 25.0, 3: 4.0, 4: 2.5}     # stamp -> ms from the stamp to the last frame
+    events = [_event(1, 18.0),          # cycle on time from its stamp, but the state went out 18 ms late
+              _event(2, 0.1),           # the cycle itself took longer than the period
+              _event(5, 0.2),           # no cycle at all for this state
+              _event(3, 1.0),           # sent 5 ms into the period, still missed: CAN delivery
+              _event(4, 30.0, missed=False)]   # an overrun record without a miss: not counted
+    assert missed_by_cause(events, latency, 20.0) == {"tracker": 2, "plant_published_late": 1, "can_delivery": 1}
+
+
+def test_no_events_no_misses():
+    assert missed_by_cause([], {}, 20.0) == {"tracker": 0, "plant_published_late": 0, "can_delivery": 0}
