@@ -230,6 +230,13 @@ def test_horizon_lookup_is_fast():
 
 
 # ---------------------------------------------------------------- speed profile
+def test_path_tables_are_read_only():
+    path = ReferencePath.from_xy(np.column_stack([np.linspace(0.0, 10.0, 11), np.zeros(11)]), v_ref=2.0)
+    for name in ("s", "x", "y", "psi", "kappa", "e_psi_ref", "v_ref"):
+        with pytest.raises(ValueError, match="read-only"):
+            getattr(path, name)[0] = 1.0
+
+
 def test_speed_profile_trapezoid_and_follower_from_standstill():
     L, v_max, a = 300.0, 8.0, 0.5
     path = ReferencePath.from_segments([{"type": "straight", "length": L}], speed=v_max,

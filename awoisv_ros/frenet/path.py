@@ -32,10 +32,10 @@ CLOSURE_TOL = 1e-3            # m and rad, allowed closing gap of a closed segme
 _SPEED_PROFILE_KEYS = {"v_start", "v_end", "a_accel", "a_decel", "v_creep"}
 
 
-def _frozen(a) -> np.ndarray:
-    out = np.array(a, dtype=float)
-    out.flags.writeable = False
-    return out
+def _read_only(a: np.ndarray) -> np.ndarray:
+    view = a.view()
+    view.flags.writeable = False
+    return view
 
 
 class ReferencePath:
@@ -61,8 +61,10 @@ class ReferencePath:
             raise ValueError("closed: the last node must coincide with the first")
         if speed_profile is not None and (speed_profile.s.size != n or not np.allclose(speed_profile.s, s)):
             raise ValueError("speed_profile: must be sampled on the path's s grid")
-        self._s, self._x, self._y = _frozen(s), _frozen(arrays["x"]), _frozen(arrays["y"])
-        self._psi, self._kappa, self._e = _frozen(arrays["psi"]), _frozen(arrays["kappa"]), _frozen(arrays["e_psi_ref"])
+        # Private writable copies, shown read-only by the properties: np.interp copies a read-only
+        # table on every call (it asks for a writeable C array), 80 kB per table on a 500 m path.
+        self._s, self._x, self._y = (np.array(arrays[k]) for k in ("s", "x", "y"))
+        self._psi, self._kappa, self._e = (np.array(arrays[k]) for k in ("psi", "kappa", "e_psi_ref"))
         self._cos, self._sin = np.cos(self._psi), np.sin(self._psi)
         self._closed = bool(closed)
         self._length = float(s[-1])
@@ -181,12 +183,12 @@ class ReferencePath:
     def closed(self) -> bool:
         return self._closed
 
-    s = property(lambda self: self._s, doc="Table arc lengths, m (read-only).")
-    x = property(lambda self: self._x, doc="Table x positions, m (read-only).")
-    y = property(lambda self: self._y, doc="Table y positions, m (read-only).")
-    psi = property(lambda self: self._psi, doc="Table headings, rad, unwrapped (read-only).")
-    kappa = property(lambda self: self._kappa, doc="Table curvatures, 1/m (read-only).")
-    e_psi_ref = property(lambda self: self._e, doc="Table reference relative headings, rad (read-only).")
+    s = property(lambda self: _read_only(self._s), doc="Table arc lengths, m (read-only).")
+    x = property(lambda self: _read_only(self._x), doc="Table x positions, m (read-only).")
+    y = property(lambda self: _read_only(self._y), doc="Table y positions, m (read-only).")
+    psi = property(lambda self: _read_only(self._psi), doc="Table headings, rad, unwrapped (read-only).")
+    kappa = property(lambda self: _read_only(self._kappa), doc="Table curvatures, 1/m (read-only).")
+    e_psi_ref = property(lambda self: _read_only(self._e), doc="Table reference relative headings, rad (read-only).")
 
     @property
     def v_ref(self) -> np.ndarray | None:
@@ -309,12 +311,14 @@ class ReferencePath:
         return x, y, psi, kappa
 
     def _window_nodes(self, a: float, b: float):
-        """Unwrapped arc lengths and table indices of the nodes bracketing [a, b]."""
+        """Unwrapped arc lengths and table indices (a slice on open paths) of the nodes bracketing
+        [a, b]."""
         s = self._s
-        if not self._closed:
-            i0 = max(int(np.searchsorted(s, a, side="right")) - 1, 0)
-            i1 = min(int(np.searchsorted(s, b, side="left")), s.size - 1)
-            idx = np.arange(i0, max(i1, i0 + 1) + 1)
+        if not self._closed:   # bisect on the list: np.searchsorted's call overhead dominates here
+            s_list = self._lists[0]
+            i0 = max(bisect.bisect_right(s_list, a) - 1, 0)
+            i1 = min(bisect.bisect_left(s_list, b), s.size - 1)
+            idx = slice(i0, max(i1, i0 + 1) + 1)
             return s[idx], idx
         m, L = s.size - 1, self._length
         k0, k1 = math.floor(a / L), math.floor(b / L)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -78,21 +79,28 @@ class SpeedProfile:
     def peak(self) -> float:
         return float(np.max(self.v))
 
+    @cached_property
+    def _interp_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Writable copies of s (m) and v^2 (m^2/s^2) for np.interp, which copies read-only
+        tables on every call."""
+        return np.array(self.s), np.square(self.v)
+
     def _wrap(self, s) -> np.ndarray:
         s = np.asarray(s, dtype=float)
         return np.mod(s, self.length) if self.closed else np.clip(s, 0.0, self.length)
 
     def __call__(self, s):
         """v_ref(s) in m/s (closed paths wrap s, open paths clamp it to [0, L])."""
-        out = np.sqrt(np.interp(self._wrap(s), self.s, np.square(self.v)))
+        out = np.sqrt(np.interp(self._wrap(s), *self._interp_table))
         return float(out) if out.ndim == 0 else out
 
     def command(self, s):
         """Speed-loop set-point: max(v_ref, v_creep) before the end of an open path, v_ref after."""
         s = np.asarray(s, dtype=float)
-        v = np.asarray(self(s))
-        before_end = np.ones_like(v, dtype=bool) if self.closed else s < self.length
-        out = np.where(before_end, np.maximum(v, self.v_creep), v)
+        v = np.sqrt(np.interp(self._wrap(s), *self._interp_table))
+        out = np.maximum(v, self.v_creep)
+        if not self.closed:
+            out = np.where(s < self.length, out, v)
         return float(out) if out.ndim == 0 else out
 
     def acceleration(self, s):
