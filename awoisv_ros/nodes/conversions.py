@@ -100,11 +100,7 @@ def odometry_msg(stamp: Time, frame_id: str, child_frame_id: str, x: float, y: f
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.child_frame_id = child_frame_id
-    p = msg.pose.pose
-    p.position.x, p.position.y = float(x), float(y)
-    p.orientation = yaw_quaternion(float(yaw))
-    t = msg.twist.twist
-    t.linear.x, t.linear.y, t.angular.z = float(vx), float(vy), float(r)
+    _set_planar_state(msg, x, y, yaw, vx, vy, r)
     if pose_var is not None:
         cov = np.zeros(36)
         cov[[0, 7, 35]] = pose_var
@@ -116,6 +112,17 @@ def odometry_msg(stamp: Time, frame_id: str, child_frame_id: str, x: float, y: f
     return msg
 
 
+def _set_planar_state(msg: Odometry, x: float, y: float, yaw: float, vx: float, vy: float, r: float) -> None:
+    """Write the planar pose (m, rad) and body twist (m/s, rad/s) of an Odometry in place (the
+    orientation's x, y stay 0, as in a new message)."""
+    p = msg.pose.pose
+    p.position.x, p.position.y = float(x), float(y)
+    half_yaw = 0.5 * float(yaw)
+    p.orientation.z, p.orientation.w = math.sin(half_yaw), math.cos(half_yaw)
+    t = msg.twist.twist
+    t.linear.x, t.linear.y, t.angular.z = float(vx), float(vy), float(r)
+
+
 def pose_from_odometry(msg: Odometry) -> Pose2D:
     p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
     _finite("odometry pose", p.x, p.y, q.x, q.y, q.z, q.w)
@@ -125,9 +132,20 @@ def pose_from_odometry(msg: Odometry) -> Pose2D:
     return Pose2D(p.x, p.y, quaternion_yaw(q), t.linear.x, t.linear.y, t.angular.z)
 
 
-def frenet_msg(stamp: Time, s: float, d: float, e_psi: float, v: float, beta: float, r: float) -> Odometry:
-    return odometry_msg(stamp, FRENET_FRAME, "base_link", s, d, e_psi,
-                        v * math.cos(beta), v * math.sin(beta), r)
+def frenet_msg(stamp: Time, s: float, d: float, e_psi: float, v: float, beta: float, r: float,
+               reuse: Odometry | None = None) -> Odometry:
+    """Frenet-state Odometry (layout in the module doc): s, d (m), e_psi (rad), speed v (m/s) at
+    sideslip beta (rad), yaw rate r (rad/s).
+
+    reuse: a message returned by an earlier call, refilled in place and returned; as for
+    horizon_msg, its publisher must be done with it.
+    """
+    vx, vy = v * math.cos(beta), v * math.sin(beta)
+    if reuse is None:
+        return odometry_msg(stamp, FRENET_FRAME, "base_link", s, d, e_psi, vx, vy, r)
+    reuse.header.stamp = stamp
+    _set_planar_state(reuse, s, d, e_psi, vx, vy, r)
+    return reuse
 
 
 def frenet_from_msg(msg: Odometry) -> tuple[float, float, float, float, float, float]:
@@ -162,11 +180,12 @@ def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajecto
     message. Its publisher must be done with it: a DDS publish has serialised it already, and an
     in-process subscriber must not keep it beyond its callback (intra_process.py).
     """
-    table = np.ascontiguousarray(np.column_stack([
-        horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref,
-        np.broadcast_to(np.asarray(v_cmd, dtype=float), horizon.s.shape), horizon.psi_path]), dtype=np.float64)
+    columns = (horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref, v_cmd, horizon.psi_path)
+    stages, width, dt_ns = horizon.s.size, len(columns), round(horizon.dt * NS)
+    table = np.empty((stages, width))
+    for j, column in enumerate(columns):   # column assignment broadcasts a scalar v_cmd
+        table[:, j] = column
     values = array.array("d", table.tobytes())   # row-major: stage k is values[k w:(k + 1) w]
-    (stages, width), dt_ns = table.shape, round(horizon.dt * NS)
     msg = reuse
     if msg is None or len(msg.points) != stages or ns_from_stamp(msg.points[1].time_from_start) != dt_ns:
         msg = JointTrajectory()
@@ -188,22 +207,25 @@ def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
     if len(points) < 2:
         raise MalformedMessage("reference_horizon points: need at least 2 stages")
     width = len(HORIZON_JOINTS)
-    if any(len(p.positions) != width for p in points):
+    rows = [p.positions for p in points]   # array.array('d') (the generated field type)
+    if any(len(row) != width for row in rows):
         raise MalformedMessage(f"reference_horizon positions: need {width} values per point")
-    # positions are array.array('d') (the generated field type): join their bytes into one table
-    table = np.frombuffer(b"".join([p.positions.tobytes() for p in points])).reshape(len(points), width)
-    if not np.all(np.isfinite(table)):
+    table = np.frombuffer(b"".join(rows)).reshape(len(rows), width)
+    if not np.isfinite(table).all():
         raise MalformedMessage("reference_horizon positions: NaN/Inf")
-    times = np.array([p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points])
-    steps = np.diff(times)
-    if steps[0] <= 0.0 or np.any(np.abs(steps - steps[0]) > 1e-6):
+    times = [d.sec + 1e-9 * d.nanosec for d in [p.time_from_start for p in points]]   # s
+    dt = times[1] - times[0]
+    if dt <= 0.0 or any(abs(b - a - dt) > 1e-6 for a, b in zip(times, times[1:])):
         raise MalformedMessage("reference_horizon time_from_start: stages must be equally spaced")
-    return HorizonData(*table.T.copy(), dt=float(steps[0]))
+    return HorizonData(*table.T.copy(), dt=dt)
 
 
 # ---- commands -----------------------------------------------------------------------------------
-def vector3_msg(stamp: Time, x: float, y: float, z: float = 0.0, frame_id: str = "base_link") -> Vector3Stamped:
-    msg = Vector3Stamped()
+def vector3_msg(stamp: Time, x: float, y: float, z: float = 0.0, frame_id: str = "base_link",
+                reuse: Vector3Stamped | None = None) -> Vector3Stamped:
+    """Vector3Stamped command (layouts in the module doc). reuse: a message returned by an earlier
+    call, refilled in place and returned; as for horizon_msg, its publisher must be done with it."""
+    msg = Vector3Stamped() if reuse is None else reuse
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     msg.vector.x, msg.vector.y, msg.vector.z = float(x), float(y), float(z)
@@ -275,13 +297,13 @@ def joint_positions(msg: JointState, names) -> tuple[np.ndarray, np.ndarray | No
     if len(msg.position) != len(msg.name):
         raise MalformedMessage(f"joint_state position: {len(msg.position)} values for {len(msg.name)} names")
     pos = np.asarray(msg.position, dtype=float)[order]
-    if not np.all(np.isfinite(pos)):
+    if not np.isfinite(pos).all():
         raise MalformedMessage("joint_state position: NaN/Inf")
     vel = None
     if len(msg.velocity):
         if len(msg.velocity) != len(msg.name):
             raise MalformedMessage(f"joint_state velocity: {len(msg.velocity)} values for {len(msg.name)} names")
         vel = np.asarray(msg.velocity, dtype=float)[order]
-        if not np.all(np.isfinite(vel)):
+        if not np.isfinite(vel).all():
             raise MalformedMessage("joint_state velocity: NaN/Inf")
     return pos, vel

@@ -91,6 +91,7 @@ class MpcSolverNode(Node):
         self.last_steer = (0.0, 0.0)
         self.safe_stopping = False
         self.controller_stop = ""
+        self._speed_msg = self._steer_msg = None   # refilled each step (conversions.vector3_msg)
         self.steps = 0
         self.failures = 0
         self.drops = DropCounter()
@@ -157,8 +158,14 @@ class MpcSolverNode(Node):
             speed = (float(horizon.v_cmd[0]), self.p["accel_limit"], 0.0)
         self.last_steer = (cmd.theta_R, cmd.beta_R)
         self.controller_stop = cmd.reason if cmd.safe_stop else ""
-        self.speed_pub.publish(cv.vector3_msg(stamp, *speed))
-        self.steer_pub.publish(cv.vector3_msg(stamp, cmd.theta_R, cmd.beta_R, 0.0))
+        # Refilled in place: a step runs in the callback of a new frenet_state or reference_horizon
+        # sample, whose DDS publishes have serialised the previous commands before the next step;
+        # the in-process subscribers keep decoded values only (the stamp object is replaced, not
+        # written). The watchdog's safe stop publishes messages of its own.
+        self._speed_msg = cv.vector3_msg(stamp, *speed, reuse=self._speed_msg)
+        self._steer_msg = cv.vector3_msg(stamp, cmd.theta_R, cmd.beta_R, 0.0, reuse=self._steer_msg)
+        self.speed_pub.publish(self._speed_msg)
+        self.steer_pub.publish(self._steer_msg)
         self.status_pub.publish(array_msg(stamp, [self._solve_status(cmd)]))
         self.safe_stopping = False
 

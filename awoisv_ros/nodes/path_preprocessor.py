@@ -64,6 +64,7 @@ class PathPreprocessorNode(Node):
         self._log_receive = bool(p["stats_file"]) and not self.get_parameter("use_sim_time").value
         self.finished = False
         self._horizon_msg = None   # refilled each sample (conversions.horizon_msg)
+        self._frenet_msg = None    # refilled each sample (conversions.frenet_msg)
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("odom",), p["control_period"], p["watchdog_periods"])
@@ -141,15 +142,17 @@ class PathPreprocessorNode(Node):
         path, p = self.path, self.p
         s, d, e_psi = path.frenet_state(pose.x, pose.y, pose.psi, s_hint=self.s_hint, window=p["search_window"])
         self.s_hint = s
-        v, beta = pose.v, pose.beta
+        v, beta = cv.speed_and_sideslip(pose.vx, pose.vy)
         horizon = path.horizon(s, horizon_speed(v), p["mpc_period"], p["horizon"])
         v_cmd = path.speed_profile.command(horizon.s)
-        # Refilled in place: safe because each odometry sample comes over DDS in its own callback
-        # (the plant is never handed over in-process), so the previous message was published on
-        # DDS, and decoded by the in-process mpc_solver, before this one is written.
+        # Both messages are refilled in place: safe because each odometry sample comes over DDS in
+        # its own callback (the plant is never handed over in-process), so the previous messages
+        # were published on DDS, and decoded by the in-process mpc_solver (which keeps only the
+        # stamp object, replaced here, not written), before these are written.
         self._horizon_msg = cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd, reuse=self._horizon_msg)
         self.horizon_pub.publish(self._horizon_msg)
-        self.frenet_pub.publish(cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r))
+        self._frenet_msg = cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r, reuse=self._frenet_msg)
+        self.frenet_pub.publish(self._frenet_msg)
         self.watchdog.feed("odom", stamp_ns * 1e-9)
         t_run = (stamp_ns - self.t_first_ns) * 1e-9
         done = s >= self.stop_s or t_run >= self.max_time or (p["duration"] > 0 and t_run >= p["duration"])

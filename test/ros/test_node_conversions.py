@@ -31,6 +31,18 @@ def test_frenet_state_round_trip(v, beta):
         assert beta_out == pytest.approx(beta, abs=1e-12)
 
 
+def test_frenet_state_and_command_messages_refilled_in_place_match_new_ones():
+    first = cv.frenet_msg(cv.stamp_from_ns(1), 1.0, 0.2, 0.1, 3.0, 0.1, 0.02)
+    kept_stamp = first.header.stamp
+    fresh = cv.frenet_msg(cv.stamp_from_ns(2), 12.5, -0.3, -0.25, 2.0, -0.2, 0.05)
+    refilled = cv.frenet_msg(cv.stamp_from_ns(2), 12.5, -0.3, -0.25, 2.0, -0.2, 0.05, reuse=first)
+    assert refilled is first and refilled == fresh   # rosidl messages compare field by field
+    assert cv.ns_from_stamp(kept_stamp) == 1   # a stamp kept by a subscriber is replaced, not written
+    vec = cv.vector3_msg(cv.stamp_from_ns(1), 1.0, 2.0, 1.0)
+    refilled = cv.vector3_msg(cv.stamp_from_ns(2), 0.5, 0.25, 0.0, reuse=vec)
+    assert refilled is vec and refilled == cv.vector3_msg(cv.stamp_from_ns(2), 0.5, 0.25, 0.0)
+
+
 def test_frenet_state_needs_frenet_frame_and_finite_values():
     msg = cv.frenet_msg(cv.stamp_from_ns(0), 1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
     msg.header.frame_id = "odom"
