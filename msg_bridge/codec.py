@@ -38,6 +38,8 @@ _STEER_FB = tuple(DB.get_message_by_name(f"SteerFb_Axle{i}") for i in range(1, M
 _DRIVE = DB.get_message_by_name("DriveCmd")
 _STATUS = DB.get_message_by_name("EcuStatus")
 _ANGLE_SIGNAL = _STEER_CMD[0].get_signal_by_name("LeftAngle")
+_SPEED_SIGNAL = _DRIVE.get_signal_by_name("SpeedRef")
+_ACCEL_SIGNAL = _DRIVE.get_signal_by_name("AccelLimit")
 
 ANGLE_SIGNAL_LIMIT_RAD = math.radians(_ANGLE_SIGNAL.maximum)
 """Largest angle magnitude [rad] the angle signals can carry (DBC range, 100 deg)."""
@@ -205,19 +207,19 @@ def _as_flags(field: str, values: Sequence[bool] | None, length: int) -> list[bo
 
 
 def _check_finite_angles(field: str, angles: np.ndarray) -> None:
-    bad = np.flatnonzero(~np.isfinite(angles))
-    if bad.size:
-        i = int(bad[0])
-        raise ValueError(f"{field}[{i}] ({_wheel_label(i)}) = {angles[i]} is not finite")
+    if np.isfinite(angles).all():
+        return
+    i = int(np.flatnonzero(~np.isfinite(angles))[0])
+    raise ValueError(f"{field}[{i}] ({_wheel_label(i)}) = {angles[i]} is not finite")
 
 
 def _angles_to_deg(field: str, angles: np.ndarray, limit_rad: float) -> np.ndarray:
     """Validate angles [rad] against +-limit_rad and return them in deg for the DBC."""
     _check_finite_angles(field, angles)
     limit_deg = math.degrees(limit_rad)
-    bad = np.flatnonzero(np.abs(angles) > limit_rad + ANGLE_TOLERANCE_RAD)
-    if bad.size:
-        i = int(bad[0])
+    outside = np.abs(angles) > limit_rad + ANGLE_TOLERANCE_RAD
+    if outside.any():
+        i = int(np.flatnonzero(outside)[0])
         raise ValueError(
             f"{field}[{i}] ({_wheel_label(i)}) = {angles[i]:.6g} rad "
             f"({math.degrees(angles[i]):.6g} deg) outside +-{limit_rad:.6g} rad "
@@ -395,36 +397,31 @@ class AwoisvCodec:
         return self._counters.get(frame_id, 0)
 
     def _frame(self, spec, signals: dict) -> can.Message:
-        counter = self.next_counter(spec.frame_id)
+        frame_id = spec.frame_id
+        counter = self.next_counter(frame_id)
         values = {**signals, "Counter": counter, "Checksum": 0}
         # Every signal value was range-checked by the encode_* method: cantools' own check
         # (strict) would double the cost of the 50 Hz cycle. The checksum goes into the last byte.
         data = bytearray(spec.encode(values, strict=False))
-        data[CHECKSUM_BYTE] = frame_checksum(spec.frame_id, data)
-        self._counters[spec.frame_id] = (counter + 1) % COUNTER_MODULO
+        data[CHECKSUM_BYTE] = frame_checksum(frame_id, data)
+        self._counters[frame_id] = (counter + 1) % COUNTER_MODULO
         return can.Message(
-            arbitration_id=spec.frame_id, is_extended_id=False, dlc=FRAME_LENGTH, data=data
+            arbitration_id=frame_id, is_extended_id=False, dlc=FRAME_LENGTH, data=data
         )
 
     def _steer_signals(self, wheel_angles) -> list[dict]:
         angles = _as_vector("wheel_angles", wheel_angles, 2 * self.n_axles)
-        deg = _angles_to_deg("wheel_angles", angles, self.max_steer_rad)
+        deg = _angles_to_deg("wheel_angles", angles, self.max_steer_rad).tolist()
         return [
-            {"LeftAngle": float(deg[2 * k]), "RightAngle": float(deg[2 * k + 1])}
-            for k in range(self.n_axles)
+            {"LeftAngle": deg[2 * k], "RightAngle": deg[2 * k + 1]} for k in range(self.n_axles)
         ]
 
     @staticmethod
     def _drive_signals(speed_mps, accel_limit_mps2, drive_enable, safe_stop) -> dict:
         return {
-            "SpeedRef": _scalar_in_signal_range(
-                "speed_mps", speed_mps, _DRIVE.get_signal_by_name("SpeedRef"), "m/s"
-            ),
+            "SpeedRef": _scalar_in_signal_range("speed_mps", speed_mps, _SPEED_SIGNAL, "m/s"),
             "AccelLimit": _scalar_in_signal_range(
-                "accel_limit_mps2",
-                accel_limit_mps2,
-                _DRIVE.get_signal_by_name("AccelLimit"),
-                "m/s^2",
+                "accel_limit_mps2", accel_limit_mps2, _ACCEL_SIGNAL, "m/s^2"
             ),
             "DriveEnable": int(bool(drive_enable)),
             "SafeStopReq": int(bool(safe_stop)),

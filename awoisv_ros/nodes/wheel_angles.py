@@ -101,8 +101,9 @@ class WheelAnglesNode(Node):
         previous = self.angles if self.angles is not None else self.actual
         # theta_R, beta_R: finite and inside (-pi/2, pi/2) (steer_from_msg); positions: the vehicle's
         target = kinematics.wheel_angles_unchecked(theta_r, beta_r, self.positions, previous=previous)
-        clipped = np.clip(target, -self.limit, self.limit)
-        self.clipped += int(np.any(clipped != target))
+        # np.minimum/np.maximum instead of np.clip (same values): a fraction of its call overhead
+        clipped = np.minimum(np.maximum(target, -self.limit), self.limit)
+        self.clipped += int((clipped != target).any())
         if previous is not None and self._standstill():
             clipped = np.array(previous, dtype=float)
             self.held += 1
@@ -111,8 +112,8 @@ class WheelAnglesNode(Node):
             dt = min(max((stamp_ns - self.last_stamp_ns) * 1e-9, 0.0), self.watchdog.timeout)
         if previous is not None:
             step = self.rate * dt
-            limited = previous + np.clip(clipped - previous, -step, step)
-            self.rate_limited += int(np.any(limited != clipped))
+            limited = previous + np.minimum(np.maximum(clipped - previous, -step), step)
+            self.rate_limited += int((limited != clipped).any())
             clipped = limited
         rates = (clipped - previous) / dt if previous is not None and dt > 0 else np.zeros_like(clipped)
         self.angles, self.last_stamp_ns = clipped, stamp_ns
