@@ -14,8 +14,11 @@ states x = [s, d, e_psi, beta, r], inputs u = [theta_R, beta_R], slacks of the s
          |C_delta (u_k - u_{k-1})| <= omega_max T_mpc            (steering rate between stages)
          |C_delta (u_0 - u_prev)|  <= omega_max T_control        (the command applied now)
 
-Each step only values change: `update` writes q, l, u and the A-matrix values in place through a
-precomputed index map (no setup, no sparse rebuild); OSQP keeps its workspace and warm start.
+Each step only values change: `update` writes q, l, u and the A-matrix values (kept in CSC order)
+in place through precomputed index maps (no setup, no sparse rebuild); OSQP keeps its workspace and
+warm start. The per-step calls go straight to the OSQP extension solver (`OSQP._solver`): the
+Python wrapper would clip l, u to +-OSQP_INFTY (stored clipped here from the start), cache the data
+for derivatives and copy every info field on each call.
 """
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ import scipy.sparse as sp
 from .prediction_model import NU, NX
 
 BETA, R_RATE, D, E_PSI = 3, 4, 1, 2
-INF = np.inf
+INF = osqp.constant("OSQP_INFTY")  # OSQP's infinite bound (it clips larger values to it)
 
 
 @dataclass(frozen=True)
@@ -76,15 +79,17 @@ class _EntryTable:
         return slice(start, self.count)
 
     def to_csc(self, shape):
+        """(CSC matrix, position of each entry in its data array)."""
         rows, cols = np.concatenate(self.rows), np.concatenate(self.cols)
         ids = np.arange(1, self.count + 1, dtype=float)
         mat = sp.csc_matrix((ids, (rows, cols)), shape=shape)
         if mat.nnz != self.count:
             raise RuntimeError("duplicate entries in the QP sparsity pattern")
         perm = mat.data.astype(np.int64) - 1
-        values = np.concatenate(self.vals)
-        mat.data = values[perm]
-        return mat, values, perm
+        mat.data = np.concatenate(self.vals)[perm]
+        position = np.empty(self.count, dtype=np.int64)
+        position[perm] = np.arange(self.count)
+        return mat, position
 
 
 class MpcQp:
@@ -106,6 +111,7 @@ class MpcQp:
         self._build_constraints()
         self.solver = osqp.OSQP()
         self.solver.setup(self.p_mat, self.q, self.a_mat, self.l, self.u, **osqp_settings)
+        self._osqp = self.solver._solver
 
     # ---- construction -------------------------------------------------------------------------
     def _build_cost(self, w: QpWeights) -> None:
@@ -202,14 +208,15 @@ class MpcQp:
             row += nw
         bounds(nw * n)
         self.n_rows = row
-        self.a_mat, self._values, self._perm = t.to_csc((row, self.nz))
+        self.a_mat, position = t.to_csc((row, self.nz))
+        self._values = self.a_mat.data.copy()   # A values in CSC order, as OSQP takes them
         self.l, self.u = np.concatenate(lo), np.concatenate(hi)
-        self._a_idx = np.concatenate([np.arange(s.start, s.stop) for s in a_slices])
-        self._b_idx = np.concatenate([np.arange(s.start, s.stop) for s in b_slices])
-        self._losm_idx = np.array([s.start for s in losm_slices])
+        self._a_idx = np.concatenate([position[s] for s in a_slices])
+        self._b_idx = np.concatenate([position[s] for s in b_slices])
+        self._losm_idx = np.array([position[s.start] for s in losm_slices])
         self._losm_sign = np.tile([-1.0, 1.0], n)
-        self._rate_now_idx = np.concatenate([np.arange(s.start, s.stop) for s in rate_now])
-        self._rate_prev_idx = np.concatenate([np.arange(s.start, s.stop) for s in rate_prev])
+        self._rate_now_idx = np.concatenate([position[s] for s in rate_now])
+        self._rate_prev_idx = np.concatenate([position[s] for s in rate_prev])
         self._views = v = self._index_views()
         # the one-sided rows keep their infinite side for good
         self.u[v["band_lo"]] = self.u[v["yaw_lo"]] = self.u[v["losm_lo"]] = INF
@@ -273,21 +280,23 @@ class MpcQp:
         prev_rate = c_delta @ u_prev
         lo[v["rate_first"]] = prev_rate - rate_bound_first
         hi[v["rate_first"]] = prev_rate + rate_bound_first
-        self.solver.update(q=q, l=lo, u=hi, Ax=vals[self._perm])
+        self._osqp.update_data_vec(q=q, l=lo, u=hi)
+        self._osqp.update_data_mat(P_x=None, P_i=None, A_x=vals, A_i=None)
 
     def solve(self) -> QpSolution:
         t0 = time.perf_counter()
-        res = self.solver.solve(raise_error=False)
+        self._osqp.solve()
         elapsed = time.perf_counter() - t0
-        status = str(res.info.status)
-        finite = res.x is not None and np.all(np.isfinite(res.x))
+        info, primal = self._osqp.info, self._osqp.solution.x
+        status = info.status
+        finite = primal is not None and bool(np.isfinite(primal).all())
         capped = status in ("maximum iterations reached", "run time limit reached")
-        near = capped and max(res.info.prim_res, res.info.dual_res) < self.accept_residual
+        near = capped and max(info.prim_res, info.dual_res) < self.accept_residual
         ok = finite and (status in ("solved", "solved inaccurate") or near)
         if near:
             status = "solved inaccurate"
-        z = res.x if ok else np.full(self.nz, np.nan)
+        z = primal if ok else np.full(self.nz, np.nan)
         x = z[:self.iu0].reshape(self.n + 1, NX)
         u = z[self.iu0:self.ieb0].reshape(self.n, NU)
         slack = float(np.max(z[self.ieb0:])) if ok else float("nan")
-        return QpSolution(status, ok, int(res.info.iter), elapsed, x, u, slack)
+        return QpSolution(status, ok, int(info.iter), elapsed, x, u, slack)
