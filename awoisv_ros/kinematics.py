@@ -97,16 +97,28 @@ def wheel_angles(theta_R, beta_R, wheel_positions, previous=None) -> np.ndarray:
     return wheel_angles_unchecked(theta, beta, _check_positions(wheel_positions), previous)
 
 
+def _as_equal_shape(theta, beta):
+    """theta_R, beta_R as float arrays of one shape (broadcast only when the shapes differ)."""
+    theta, beta = np.asarray(theta, dtype=float), np.asarray(beta, dtype=float)
+    if theta.shape != beta.shape:
+        theta, beta = np.broadcast_arrays(theta, beta)
+    return theta, beta
+
+
 def wheel_angles_unchecked(theta, beta, pos, previous=None) -> np.ndarray:
     """`wheel_angles` without input validation, for hot loops that already validated."""
-    theta, beta = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(beta, dtype=float))
-    num, den = _angle_terms(_trig(theta, beta), pos)
+    num, den = _angle_terms(_trig(*_as_equal_shape(theta, beta)), pos)
+    if previous is not None:
+        prev = np.asarray(previous, dtype=float)
+        if prev.shape != num.shape:
+            prev = np.broadcast_to(prev, num.shape)
     on_line = np.abs(den) < _SINGULAR_EPS
+    if not on_line.any():   # no wheel at 90 deg: the common case
+        return np.arctan(num / den)
     safe_den = np.where(on_line, 1.0, den)
     delta = np.arctan(num / safe_den)
     lateral = np.where(np.abs(num) < _SINGULAR_EPS, 0.0, HALF_PI)
     if previous is not None:
-        prev = np.broadcast_to(np.asarray(previous, dtype=float), lateral.shape)
         lateral = np.where((lateral != 0.0) & (prev < 0.0), -HALF_PI, lateral)
     return np.where(on_line, lateral, delta)
 
@@ -125,17 +137,17 @@ def wheel_angle_jacobian(theta_R, beta_R, wheel_positions) -> np.ndarray:
 
 def wheel_angle_jacobian_unchecked(theta, beta, pos) -> np.ndarray:
     """`wheel_angle_jacobian` without input validation, for hot loops that already validated."""
-    theta, beta = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(beta, dtype=float))
-    trig = _trig(theta, beta)
+    trig = _trig(*_as_equal_shape(theta, beta))
     num, den = _angle_terms(trig, pos)
     norm2 = num * num + den * den
     singular = norm2 < _SINGULAR_EPS**2
-    inv = np.where(singular, 0.0, 1.0 / np.where(singular, 1.0, norm2))
+    inv = np.where(singular, 0.0, 1.0 / np.where(singular, 1.0, norm2)) if singular.any() else 1.0 / norm2
     st, ct, sb, cb = trig
     x, y = pos[:, 0], pos[:, 1]
-    d_theta = (x * cb + y * sb) * inv
-    d_beta = ct * (ct + st * (x * sb - y * cb)) * inv
-    return np.stack([d_theta, d_beta], axis=-1)
+    jac = np.empty(num.shape + (2,))
+    jac[..., 0] = (x * cb + y * sb) * inv
+    jac[..., 1] = ct * (ct + st * (x * sb - y * cb)) * inv
+    return jac
 
 
 def motion_mode(theta_R: float, beta_R: float, vehicle) -> MotionMode:

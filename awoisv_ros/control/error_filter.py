@@ -34,7 +34,8 @@ class FilteredError:
         (zero if None); returns e_hat (5,)."""
         self.kf.F = a_e
         self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(5, 1))
-        self.kf.update(np.asarray(e, dtype=float).reshape(5, 1))
+        # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
+        self.kf.update(np.asarray(e, dtype=float).reshape(5, 1), H=self.kf.H)
         filtered = self.kf.x.ravel()
         moved = np.abs(filtered - self.output) >= self.eps
         self.output = np.where(moved, filtered, self.output)

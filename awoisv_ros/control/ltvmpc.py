@@ -152,7 +152,8 @@ class LtvMpc:
         f0, a, b = self.model.linearize_point(x_init, u_lin, float(kappa[0]), v)
         c = f0 - a @ x_init - b @ u_lin
         ad, bd, cd = zoh(a, b, c, [cfg.mpc_period, cfg.control_period])
-        c_stages = np.repeat(cd[0][None, :], n, axis=0)
+        c_stages = np.empty((n, NX))
+        c_stages[:] = cd[0]
         # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)
         denom = 1.0 - kappa[:n] * x_init[D]
         ds_k = v * math.cos(x_init[E_PSI] + x_init[BETA]) / np.where(np.abs(denom) < 0.1, 0.1, denom)

@@ -298,5 +298,5 @@ class MpcQp:
         z = primal if ok else np.full(self.nz, np.nan)
         x = z[:self.iu0].reshape(self.n + 1, NX)
         u = z[self.iu0:self.ieb0].reshape(self.n, NU)
-        slack = float(np.max(z[self.ieb0:])) if ok else float("nan")
+        slack = float(z[self.ieb0:].max()) if ok else float("nan")
         return QpSolution(status, ok, int(info.iter), elapsed, x, u, slack)

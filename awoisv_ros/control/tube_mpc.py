@@ -27,6 +27,9 @@ from .tube import (INTEGRATED, NE, TUBE_TABLE_FILE, Z, TubeTable, gain_fingerpri
 
 DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
 INTEGRATION_MIN_SPEED = 0.5  # m/s, below it the lateral errors are not integrated (no lateral authority)
+_UNIT_BETA = np.eye(NE)[3]   # picks beta out of the tube error
+_Z_COLUMNS = slice(Z[0], Z[-1] + 1)                          # Z and INTEGRATED as slices (contiguous):
+_INTEGRATED_ROWS = slice(INTEGRATED[0], INTEGRATED[-1] + 1)  # views instead of per-step copies
 
 
 def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
@@ -51,6 +54,7 @@ class TubeLtvMpc(LtvMpc):
         super().__init__(vehicle, config, model)
         self.tube = tube or load_tube_table(vehicle, self.cfg)
         self._decay = integrator_decay(self.cfg.control_period, self.cfg.integral_leak_time)
+        self._noise_bound = np.asarray(self.cfg.noise_bound)[1:]   # (d, e_psi, beta, r)
         self.resets = 0
 
     def reset(self) -> None:
@@ -79,8 +83,8 @@ class TubeLtvMpc(LtvMpc):
         if self.x_bar is not None:
             self.x_bar[0] = x_meas[0]
             e = x_meas - self.x_bar
-            allowed = self.cfg.tube_reset_factor * (h[1:5] + np.asarray(self.cfg.noise_bound)[1:])
-            if np.any(np.abs(e[1:]) > allowed):
+            allowed = self.cfg.tube_reset_factor * (h[1:5] + self._noise_bound)
+            if (np.abs(e[1:]) > allowed).any():
                 self.x_bar = None
         if self.x_bar is None:
             self.x_bar = x_meas.copy()
@@ -92,10 +96,10 @@ class TubeLtvMpc(LtvMpc):
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
         self._e_fb = self._filter(self._e)
         self._a_e = self._a_e_next
-        k_i = self.gain[:, Z]
-        if abs(self._speed) >= INTEGRATION_MIN_SPEED and np.any(k_i):
-            self.z = self._decay * self.z + self.cfg.control_period * self._e[INTEGRATED]
-            u_i = np.max(np.abs(k_i @ self.z))
+        k_i = self.gain[:, _Z_COLUMNS]
+        if abs(self._speed) >= INTEGRATION_MIN_SPEED and k_i.any():
+            self.z = self._decay * self.z + self.cfg.control_period * self._e[_INTEGRATED_ROWS]
+            u_i = np.abs(k_i @ self.z).max()
             if u_i > self.cfg.integral_limit:
                 self.z *= self.cfg.integral_limit / u_i
         self._drive = self._bd_c @ (k_i @ self.z)   # the integral input's effect on the next e
@@ -107,7 +111,7 @@ class TubeLtvMpc(LtvMpc):
         the tube re-centring cover the rest)."""
         h, k, cfg = self._half_widths, self.gain, self.cfg
         cap = cfg.max_tightening
-        beta_row = np.abs(np.eye(NE)[3] - k[1]) @ h
+        beta_row = np.abs(_UNIT_BETA - k[1]) @ h
         u_margin = np.minimum(np.abs(k) @ h, cap * cfg.input_limit)
         theta = np.abs(k[0]) @ h + abs(losm_b) * (np.abs(k[1]) @ h)
         return dict(beta=float(min(beta_row, cap * cfg.beta_band)), r=float(min(h[4], cap * cfg.r_max)),

@@ -69,9 +69,9 @@ def validate_inputs(meas, ref, horizon: int, cfg) -> str:
     """Reason why (meas, ref) cannot be used, or '' when they are fine."""
     if not isinstance(meas, MeasuredState):
         return f"measured state must be a MeasuredState, got {type(meas).__name__}"
-    values = (meas.s, meas.d, meas.e_psi, meas.beta, meas.r, meas.v)
-    if not all(isinstance(v, (int, float, np.floating)) and math.isfinite(v) for v in values):
-        return "measured state has NaN/Inf or non-numeric values"
+    for value in (meas.s, meas.d, meas.e_psi, meas.beta, meas.r, meas.v):
+        if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value)):
+            return "measured state has NaN/Inf or non-numeric values"
     if abs(meas.d) > cfg.max_abs_d:
         return f"|d| = {abs(meas.d):.2f} m exceeds max_abs_d = {cfg.max_abs_d} m"
     if abs(meas.e_psi) > math.pi + 1e-9:
@@ -89,12 +89,13 @@ def validate_inputs(meas, ref, horizon: int, cfg) -> str:
         return "reference must provide numeric arrays kappa and e_psi_ref"
     if kappa.ndim != 1 or e_ref.ndim != 1 or kappa.size < horizon + 1 or e_ref.size < horizon + 1:
         return f"reference arrays must be 1-D with at least {horizon + 1} samples"
-    if not (np.all(np.isfinite(kappa[:horizon + 1])) and np.all(np.isfinite(e_ref[:horizon + 1]))):
+    kappa, e_ref = kappa[:horizon + 1], e_ref[:horizon + 1]
+    if not (np.isfinite(kappa).all() and np.isfinite(e_ref).all()):
         return "reference has NaN/Inf values"
-    if np.any(np.abs(e_ref[:horizon + 1]) >= math.pi / 2):
+    if (np.abs(e_ref) >= math.pi / 2).any():
         return "reference relative heading outside (-pi/2, pi/2)"
-    if np.any(np.abs(kappa[:horizon + 1]) > 1.0):
+    if (np.abs(kappa) > 1.0).any():
         return "reference curvature above 1 1/m"
-    if np.any(np.abs(kappa[:horizon + 1] * meas.d) >= 0.9):
+    if (np.abs(kappa * meas.d) >= 0.9).any():
         return "|kappa d| >= 0.9: the vehicle is near the path's centre of curvature"
     return ""
