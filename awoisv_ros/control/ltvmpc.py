@@ -97,6 +97,7 @@ class LtvMpc:
         self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings, cfg.accept_residual)
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self._wheel_pos = vehicle.wheel_positions
+        self._zoh_steps = np.array([cfg.mpc_period, cfg.control_period])   # s
         self.reset()
 
     def reset(self) -> None:
@@ -151,7 +152,7 @@ class LtvMpc:
         e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
         f0, a, b = self.model.linearize_point(x_init, u_lin, float(kappa[0]), v)
         c = f0 - a @ x_init - b @ u_lin
-        ad, bd, cd = zoh(a, b, c, [cfg.mpc_period, cfg.control_period])
+        ad, bd, cd = zoh(a, b, c, self._zoh_steps)
         c_stages = np.empty((n, NX))
         c_stages[:] = cd[0]
         # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)

@@ -122,10 +122,14 @@ class MpcQp:
             diag[self.iu(k, 0):self.iu(k, 0) + NU] = w.r
         diag[self.ix(n, 0):self.ix(n, 0) + NX] = w.pf
         diag[self.ieb0:] = w.slack_quadratic
-        self.weights = w
         self.p_mat = sp.diags(2.0 * diag).tocsc()  # OSQP minimises 1/2 z'Pz + q'z
         self.q = np.zeros(self.nz)
         self.q[self.ieb0:] = w.slack_linear
+        # q of the tracking terms is scale * reference: -2 Q (stages 0..N-1), -2 Pf (stage N), -2 R
+        self._q_state_scale = np.vstack([np.tile(-2.0 * w.q, (n, 1)), -2.0 * w.pf])
+        self._q_input_scale = -2.0 * w.r
+        self._q_states = self.q[:self.iu0].reshape(n + 1, NX)       # views into q
+        self._q_inputs = self.q[self.iu0:self.ieb0].reshape(n, NU)
 
     def _build_constraints(self) -> None:
         n, nw = self.n, self.n_wheels
@@ -223,23 +227,19 @@ class MpcQp:
         self.l[v["band_hi"]] = self.l[v["yaw_hi"]] = self.l[v["losm_hi"]] = -INF
 
     def _index_views(self) -> dict:
-        """(stage, entry)-shaped index arrays into the value, q, l and u vectors."""
+        """(stage, entry)-shaped index arrays into the A values; slices (strided over the row
+        pairs of the two-sided constraints) into l and u."""
         n, nw = self.n, self.n_wheels
-        xs = np.arange(NX * n).reshape(n, NX)
-        beta_rows = np.arange(self.r_beta.start, self.r_beta.stop).reshape(n, 2)
-        yaw_rows = np.arange(self.r_yaw.start, self.r_yaw.stop).reshape(n, 2)
-        losm_rows = np.arange(self.r_losm.start, self.r_losm.stop).reshape(n, 2)
+        beta, yaw, losm = self.r_beta.start, self.r_yaw.start, self.r_losm.start
         return {
             "a": self._a_idx.reshape(n, NX * NX), "b": self._b_idx.reshape(n, NX * NU),
             "rate_now": self._rate_now_idx.reshape(n, nw * NU),
             "rate_prev": self._rate_prev_idx.reshape(n - 1, nw * NU),
-            "q_x": xs, "q_xn": np.arange(NX * n, NX * (n + 1)),
-            "q_u": self.iu0 + np.arange(NU * n).reshape(n, NU),
-            "band_lo": beta_rows[:, 0], "band_hi": beta_rows[:, 1],
-            "yaw_lo": yaw_rows[:, 0], "yaw_hi": yaw_rows[:, 1],
-            "ubox": np.arange(self.r_ubox.start, self.r_ubox.stop).reshape(n, NU),
-            "losm_lo": losm_rows[:, 1], "losm_hi": losm_rows[:, 0],
-            "rate_first": np.arange(self.r_rate.start, self.r_rate.start + nw),
+            "band_lo": slice(beta, self.r_beta.stop, 2), "band_hi": slice(beta + 1, self.r_beta.stop, 2),
+            "yaw_lo": slice(yaw, self.r_yaw.stop, 2), "yaw_hi": slice(yaw + 1, self.r_yaw.stop, 2),
+            "losm_lo": slice(losm + 1, self.r_losm.stop, 2), "losm_hi": slice(losm, self.r_losm.stop, 2),
+            "losm_first_lo": losm + 1, "losm_first_hi": losm,
+            "rate_first": slice(self.r_rate.start, self.r_rate.start + nw),
         }
 
     # ---- per-step update -----------------------------------------------------------------------
@@ -252,18 +252,16 @@ class MpcQp:
         losm_a_first: the (untightened) bound of stage 0, which must keep u_prev feasible;
         c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| between stages (rad);
         rate_bound_first: max |delta change| from u_prev to u_0 (rad, one control period).
-        Every write goes through precomputed (stage, entry) index views, broadcasting the shared
-        per-stage values."""
-        vals, w, v = self._values, self.weights, self._views
+        Every write goes through precomputed (stage, entry) index views or slices, broadcasting
+        the shared per-stage values."""
+        vals, v, n = self._values, self._views, self.n
         vals[v["a"]] = -ad.ravel()
         vals[v["b"]] = -bd.ravel()
         vals[self._losm_idx] = self._losm_sign * losm_b
         vals[v["rate_now"]] = c_delta.ravel()
         vals[v["rate_prev"]] = -c_delta.ravel()
-        q = self.q
-        q[v["q_x"]] = -2.0 * w.q * x_ref[:-1]
-        q[v["q_xn"]] = -2.0 * w.pf * x_ref[-1]
-        q[v["q_u"]] = -2.0 * w.r * u_ref
+        np.multiply(self._q_state_scale, x_ref, out=self._q_states)
+        np.multiply(self._q_input_scale, u_ref, out=self._q_inputs)
         lo, hi = self.l, self.u
         lo[self.r_init] = hi[self.r_init] = x_init
         lo[self.r_dyn] = hi[self.r_dyn] = c.ravel()
@@ -273,14 +271,14 @@ class MpcQp:
         e_ref_n = x_ref[-1, E_PSI]
         lo[self.r_term] = [-d_f, -INF, e_ref_n - e_f, -INF]
         hi[self.r_term] = [INF, d_f, INF, e_ref_n + e_f]
-        lo[v["ubox"]], hi[v["ubox"]] = u_lo, u_hi
+        lo[self.r_ubox].reshape(n, NU)[:], hi[self.r_ubox].reshape(n, NU)[:] = u_lo, u_hi
         lo[v["losm_lo"]], hi[v["losm_hi"]] = -losm_a, losm_a
-        lo[v["losm_lo"][0]], hi[v["losm_hi"][0]] = -losm_a_first, losm_a_first
+        lo[v["losm_first_lo"]], hi[v["losm_first_hi"]] = -losm_a_first, losm_a_first
         lo[self.r_rate], hi[self.r_rate] = -rate_bound, rate_bound
         prev_rate = c_delta @ u_prev
         lo[v["rate_first"]] = prev_rate - rate_bound_first
         hi[v["rate_first"]] = prev_rate + rate_bound_first
-        self._osqp.update_data_vec(q=q, l=lo, u=hi)
+        self._osqp.update_data_vec(q=self.q, l=lo, u=hi)
         self._osqp.update_data_mat(P_x=None, P_i=None, A_x=vals, A_i=None)
 
     def solve(self) -> QpSolution:

@@ -55,6 +55,7 @@ class TubeLtvMpc(LtvMpc):
         self.tube = tube or load_tube_table(vehicle, self.cfg)
         self._decay = integrator_decay(self.cfg.control_period, self.cfg.integral_leak_time)
         self._noise_bound = np.asarray(self.cfg.noise_bound)[1:]   # (d, e_psi, beta, r)
+        self._theta_margin_cap = self.cfg.max_tightening * np.arctan(1.0 / self._losm_h)   # rad
         self.resets = 0
 
     def reset(self) -> None:
@@ -115,7 +116,7 @@ class TubeLtvMpc(LtvMpc):
         u_margin = np.minimum(np.abs(k) @ h, cap * cfg.input_limit)
         theta = np.abs(k[0]) @ h + abs(losm_b) * (np.abs(k[1]) @ h)
         return dict(beta=float(min(beta_row, cap * cfg.beta_band)), r=float(min(h[4], cap * cfg.r_max)),
-                    u=u_margin, theta=float(min(theta, cap * np.arctan(1.0 / self._losm_h))))
+                    u=u_margin, theta=float(min(theta, self._theta_margin_cap)))
 
     def _previous_input(self) -> np.ndarray:
         """The nominal input: linearising about the applied one would feed the error noise into
