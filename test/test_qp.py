@@ -72,3 +72,26 @@ def test_low_speed_and_standstill_solve(vehicle, speed):
     ctrl = LtvMpc(vehicle)
     cmd = ctrl.step(MeasuredState(0.0, 0.1, 0.05, 0.0, 0.0, speed), _reference(ctrl.n))
     assert cmd.solved and np.all(np.isfinite(cmd.wheel_angles))
+
+
+def test_direct_solver_calls_pass_the_problem_the_public_interface_would(vehicle):
+    """update()/solve() call OSQP's extension solver directly: a fresh OSQP set up through the
+    public interface with the same data must find the same solution."""
+    import osqp
+    import scipy.sparse as sp
+
+    ctrl = LtvMpc(vehicle)
+    for k in range(5):
+        cmd = ctrl.step(MeasuredState(k * 0.1, 0.3 - 0.02 * k, 0.05, 0.1, 0.02, 5.0), _reference(ctrl.n))
+    assert cmd.solved
+    qp = ctrl.qp
+    a_now = sp.csc_matrix((qp._values.copy(), qp.a_mat.indices, qp.a_mat.indptr), shape=qp.a_mat.shape)
+    fresh = osqp.OSQP()
+    fresh.setup(qp.p_mat, qp.q.copy(), a_now, qp.l.copy(), qp.u.copy(), verbose=False, eps_abs=1e-9,
+                eps_rel=1e-9, max_iter=200000, polishing=True)
+    reference = fresh.solve(raise_error=False)
+    assert reference.info.status == "solved"
+    ours = qp.solve()
+    assert ours.ok
+    z = np.concatenate([ours.x.ravel(), ours.u.ravel()])
+    np.testing.assert_allclose(z, reference.x[:z.size], atol=2e-3)
