@@ -36,7 +36,7 @@ import yaml
 
 from awoisv_ros.bag.reader import read_run
 from awoisv_ros.hil import isolation
-from awoisv_ros.hil.runner import TRACKER_RT_PRIORITY, HilOptions, run_hil
+from awoisv_ros.hil.runner import PLANT_RT_PRIORITY, TRACKER_RT_PRIORITY, HilOptions, run_hil
 
 TARGETS = {"median_ms": 3.0, "p99_ms": 10.0, "missed_periods": 0}
 # A closed circuit (so the run lasts as long as asked: case3 ends after about 85 s): two 50 m
@@ -94,11 +94,12 @@ def missed_by_cause(events, latency_ms: dict, period_ms: float) -> dict:
 
 
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
-            niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY) -> dict:
+            niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY,
+            plant_rt_priority: int = PLANT_RT_PRIORITY) -> dict:
     load_before = os.getloadavg()
     result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
                                 report=False, compose_tracker=compose_tracker, niceness=niceness,
-                                rt_priority=rt_priority),
+                                rt_priority=rt_priority, plant_rt_priority=plant_rt_priority),
                      log=lambda *a: None)
     load_after = os.getloadavg()
     can = _stats_file(result.run_dir, "can_bridge_stats.json")
@@ -135,6 +136,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "cpu_ms_per_period": {k: round(v / ticks * 1e3, 3) for k, v in result.cpu_s.items()},
         "load_average_1min": [round(load_before[0], 2), round(load_after[0], 2)], "cpus": os.cpu_count(),
         "cpu_latency_request": result.cpu_latency_request, "tracker_scheduling": result.tracker_scheduling,
+        "plant_scheduling": result.plant_scheduling,
         "niceness": niceness if os.geteuid() == 0 or niceness >= 0 else 0,
         "node_deaths": result.deaths, "run_dir": result.run_dir,
     }
@@ -154,6 +156,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rt-priority", type=int, default=TRACKER_RT_PRIORITY,
                     help=f"SCHED_FIFO priority of the tracker processes, 0 = normal scheduling (default "
                          f"{TRACKER_RT_PRIORITY}; needs root or an RLIMIT_RTPRIO)")
+    ap.add_argument("--plant-rt-priority", type=int, default=PLANT_RT_PRIORITY,
+                    help=f"SCHED_FIFO priority of the plant when the tracker has one, below it; 0 = normal "
+                         f"scheduling (default {PLANT_RT_PRIORITY})")
     ap.add_argument("--layout", choices=("separate", "composed", "both"), default="both",
                     help="separate: every node its own process; composed: path_preprocessor..can_bridge in "
                          "one process (in-process hand-over), recorder and plant separate; both (default)")
@@ -169,7 +174,7 @@ def main(argv=None) -> int:
         args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))
     layouts = {"separate": [False], "composed": [True], "both": [False, True]}[args.layout]
     runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice,
-                    args.rt_priority) for composed in layouts]
+                    args.rt_priority, args.plant_rt_priority) for composed in layouts]
     for r in runs:
         for key, lat in (("meets_targets", r["latency"]),
                          ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):
@@ -185,7 +190,7 @@ def main(argv=None) -> int:
               f"(ROS layer without the controller step: median {ros.get('median_ms', float('nan')):.2f} ms; "
               f"from odometry-in: median {rin.get('median_ms', float('nan')):.2f}, p99 "
               f"{rin.get('p99_ms', float('nan')):.2f} ms); CPU latency request {r['cpu_latency_request']}, tracker "
-              f"{r['tracker_scheduling']}; "
+              f"{r['tracker_scheduling']}, plant {r['plant_scheduling']}; "
               f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
               f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")

@@ -41,6 +41,10 @@ BACKGROUND_NICENESS = {"recorder": 10, "plant_simulator": 5}
 # (composed, 40 s): without it the plant's CAN reader thread, woken by each command frame,
 # preempted the tracker between its five sends (0.43 ms median for the sends, 0.16 ms with it).
 TRACKER_RT_PRIORITY = 10
+# ... and the plant simulator below it (when the tracker runs under SCHED_FIFO): it stands in for
+# the vehicle model's own real-time target, so the runner, the recorder and other normal tasks do
+# not delay its 50 Hz publication (a late state shortens the tracker's period at the ECU).
+PLANT_RT_PRIORITY = 5
 START_ORDER = ("recorder", *TRACKER, "plant_simulator")
 MODES = ("auto", "netns", "inprocess", "socketcan")
 
@@ -66,6 +70,7 @@ class HilOptions:
     niceness: int = 0                    # nice increment of the node processes (< 0 needs root)
     low_latency: bool = True             # real time: hold a 0 us CPU wake-up latency request (needs root)
     rt_priority: int = TRACKER_RT_PRIORITY   # real time: SCHED_FIFO priority of the tracker (0: off)
+    plant_rt_priority: int = PLANT_RT_PRIORITY   # real time, tracker under SCHED_FIFO: the plant's (0: off)
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
 
@@ -90,6 +95,7 @@ class HilResult:
     metrics: dict | None
     cpu_latency_request: str = "off"   # real time: PM QoS wake-up latency request (hil/pm_qos.py)
     tracker_scheduling: str = "normal"   # real time: what the tracker processes got (SCHED_FIFO n / normal)
+    plant_scheduling: str = "normal"     # real time: what the plant's process got
 
     @property
     def ok(self) -> bool:
@@ -262,6 +268,9 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     mode = resolve_mode(opts.can)
     if not 0 <= opts.rt_priority <= 99:
         raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
+    if opts.rt_priority and not 0 <= opts.plant_rt_priority < opts.rt_priority:
+        raise ValueError(f"plant_rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority below the "
+                         f"tracker's {opts.rt_priority}, got {opts.plant_rt_priority}")
     scenario = load_scenario(opts.scenario, speed=opts.speed)
     sim_end = opts.duration or scenario.max_time
     timeout = opts.timeout or (sim_end + 60.0 if opts.realtime else 60.0 + 5.0 * sim_end)
@@ -282,11 +291,15 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     tracker_procs = [name for name, nodes in groups if set(nodes) <= set(TRACKER)]
     for name, nodes in groups:
         extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
-        rt = opts.rt_priority if opts.realtime and name in tracker_procs else 0
+        rt = 0
+        if opts.realtime and opts.rt_priority:
+            rt = opts.rt_priority if name in tracker_procs else \
+                opts.plant_rt_priority if "plant_simulator" in nodes else 0
         procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
     tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
+    plant_scheduling = next(scheduling(procs.procs[n].pid) for n, nodes in groups if "plant_simulator" in nodes)
     if opts.realtime:
-        log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}"
+        log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}, plant: {plant_scheduling}"
             + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
                " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
     monitor = _Monitor(domain)
@@ -363,7 +376,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
                        + (["interrupted"] if interrupted else []),
                        removed, sorted(shm.candidates()), plant, cpu,
-                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling)
+                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling,
+                       plant_scheduling)
     if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
         from ..bag.report import report
 
@@ -396,6 +410,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rt-priority", type=int, default=TRACKER_RT_PRIORITY,
                     help=f"real time: SCHED_FIFO priority 1-99 of the tracker processes, 0 = normal scheduling "
                          f"(default {TRACKER_RT_PRIORITY}; needs root or an RLIMIT_RTPRIO)")
+    ap.add_argument("--plant-rt-priority", type=int, default=PLANT_RT_PRIORITY,
+                    help=f"real time, tracker under SCHED_FIFO: the plant's SCHED_FIFO priority, below the "
+                         f"tracker's; 0 = normal scheduling (default {PLANT_RT_PRIORITY})")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true")
     args = ap.parse_args(argv)
@@ -404,7 +421,8 @@ def main(argv=None) -> int:
     opts = HilOptions(scenario=args.scenario, controller=args.controller, speed=args.speed, duration=args.duration,
                       realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
                       domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
-                      timeout=args.timeout, low_latency=not args.no_low_latency, rt_priority=args.rt_priority)
+                      timeout=args.timeout, low_latency=not args.no_low_latency, rt_priority=args.rt_priority,
+                      plant_rt_priority=args.plant_rt_priority)
     try:
         result = run_hil(opts)
     except ValueError as exc:

@@ -122,6 +122,8 @@ def test_real_time_run_is_paced_by_the_wall_clock_and_logs_latency(tmp_path):
     assert 0.0 < result.latency["median_ms"] < 200.0
     # the tracker's processes run under SCHED_FIFO where permitted (root here), else normally
     assert result.tracker_scheduling == ("SCHED_FIFO 10" if os.geteuid() == 0 else "normal")
+    # and the plant below it (its own real-time target on a bench)
+    assert result.plant_scheduling == ("SCHED_FIFO 5" if os.geteuid() == 0 else "normal")
 
 
 def test_composed_tracker_run_starts_without_waiting_out_the_startup_timeout(tmp_path):

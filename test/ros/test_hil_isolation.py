@@ -13,7 +13,7 @@ import yaml
 
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.processes import SHM_DIR, ProcessGroup, ShmTracker, scheduling
-from awoisv_ros.hil.runner import HilOptions, _groups, overrides, resolve_mode
+from awoisv_ros.hil.runner import HilOptions, _groups, overrides, resolve_mode, run_hil
 
 
 def test_modes_and_process_groups(monkeypatch):
@@ -144,3 +144,11 @@ def test_process_group_starts_real_time_children_where_permitted(tmp_path):
     permitted = os.geteuid() == 0 or resource.getrlimit(resource.RLIMIT_RTPRIO)[0] >= 7
     assert fifo == ([str(os.SCHED_FIFO), "7"] if permitted else [str(os.SCHED_OTHER), "0"])
     assert scheduling(os.getpid()) == "normal"
+
+
+@pytest.mark.parametrize("plant", [10, 12, -1])
+def test_plant_priority_must_stay_below_the_tracker(tmp_path, plant):
+    with pytest.raises(ValueError, match="plant_rt_priority"):
+        run_hil(HilOptions(realtime=True, out=str(tmp_path), rt_priority=10, plant_rt_priority=plant),
+                log=lambda *a: None)
+    assert not any(tmp_path.iterdir())      # rejected before anything started
