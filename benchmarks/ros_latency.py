@@ -93,6 +93,17 @@ def missed_by_cause(events, latency_ms: dict, period_ms: float) -> dict:
     return causes
 
 
+def answered_states(odom_stamps, latency_ms: dict, period_ms: float):
+    """(cycles, states without a cycle, cycles later than the period) of the states the plant
+    published (odom_stamps, ns: from the bag and from path_preprocessor's receive log, so a bag
+    that missed the start of a tracker topic turns no cycle into a miss); latency_ms: can_bridge's
+    log, command stamp (ns) -> ms to the last frame. The watchdog's safe-stop cycles carry their
+    own time, not a state's stamp, and are left out."""
+    cycles = sorted(s for s in latency_ms if s in odom_stamps)
+    no_cycle = sorted(set(odom_stamps) - set(cycles))
+    return cycles, no_cycle, [s for s in cycles if latency_ms[s] > period_ms]
+
+
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY,
             plant_rt_priority: int = PLANT_RT_PRIORITY) -> dict:
@@ -109,22 +120,21 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     run = read_run(result.bag)
     status = run.get("/awoisv/mpc_status")
     step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
-    cycles = [s for s in latency if s in step_ms]          # controller cycles (not watchdog cycles)
     odom = run.get("/odom")
-    odom_stamps = set(odom.stamp_ns.tolist()) if odom else set()
+    odom_stamps = set(odom.stamp_ns.tolist() if odom else []) | set(received)
     period_ms = 20.0
-    no_cycle = sorted(odom_stamps - set(cycles))
-    late = [s for s in cycles if latency[s] > period_ms]
+    cycles, no_cycle, late = answered_states(odom_stamps, latency, period_ms)
+    stepped = [s for s in cycles if s in step_ms]          # cycles whose controller status the bag holds
     plant = result.plant
     ticks = max(plant.get("ticks", 0), 1)
     return {
         "scenario": scenario, "duration_s": duration, "layout": "tracker composed" if compose_tracker
         else "one process per node", "isolation": result.mode,
         "latency": _stats([latency[s] for s in cycles]),
-        "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in cycles]),
+        "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in stepped]),
         "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6
                                             for s in cycles if s in received]),
-        "controller_step": _stats([step_ms[s] for s in cycles]),
+        "controller_step": _stats([step_ms[s] for s in stepped]),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
         "missed_periods": plant.get("missed_periods"),

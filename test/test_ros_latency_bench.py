@@ -1,5 +1,5 @@
-"""benchmarks.ros_latency: attribution of the plant's missed periods to a cause."""
-from benchmarks.ros_latency import missed_by_cause
+"""benchmarks.ros_latency: which states a cycle answered, and the cause of each missed period."""
+from benchmarks.ros_latency import answered_states, missed_by_cause
 
 
 def _event(stamp_ns, publish_late_ms, missed=True):
@@ -19,3 +19,10 @@ def test_missed_periods_are_attributed_to_tracker_plant_or_can_delivery():
 
 def test_no_events_no_misses():
     assert missed_by_cause([], {}, 20.0) == {"tracker": 0, "plant_published_late": 0, "can_delivery": 0}
+
+
+def test_states_are_answered_by_cycles_with_their_stamp_and_watchdog_cycles_are_left_out():
+    states = {10, 20, 30, 40}
+    latency = {10: 2.5, 20: 21.0, 40: 3.0, 35: 1.0}    # 35: a watchdog cycle, stamped with its own time
+    cycles, no_cycle, late = answered_states(states, latency, 20.0)
+    assert (cycles, no_cycle, late) == ([10, 20, 40], [30], [20])
