@@ -10,6 +10,9 @@ OK, WARN, ERROR, STALE = (DiagnosticStatus.OK[0], DiagnosticStatus.WARN[0], Diag
                           DiagnosticStatus.STALE[0])
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR", STALE: "STALE"}
 HARDWARE_ID = "awoisv"
+# recorder status value: comma-separated topics whose subscription has matched a publisher (the
+# plant's start-up waits for its tracker topics there, so the bag holds them from the first period)
+MATCHED_TOPICS_KEY = "matched_topics"
 
 
 def status_msg(name: str, level: int, message: str, values: dict) -> DiagnosticStatus:

@@ -42,7 +42,7 @@ from ..sim import DEFAULT_PLANT_FILE, PlantConfig, SpeedController, TruthPlant
 from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
-from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
+from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, WARN, DiagnosticReporter, status_values
 from .params import Param, config_path, declare, non_negative, one_of, positive
 from .runtime import main_for
 
@@ -77,8 +77,9 @@ PARAMS = (
     Param("min_topic_subscribers", 1, "-", "DDS subscribers each wait_for_topics topic needs before the run "
           "starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)",
           positive, "> 0"),
-    Param("wait_for_recorder", False, "-", "also wait until the node 'recorder' subscribes to each "
-          "wait_for_topics topic (the HIL runner: true, so the bag holds them from the first period)"),
+    Param("wait_for_recorder", False, "-", "also wait until the recorder reports (/diagnostics, "
+          "matched_topics) that it has matched a publisher of each wait_for_topics topic (the HIL "
+          "runner: true, so the bag holds them from the first period)"),
     Param("min_odom_subscribers", 1, "-", "subscribers /odom needs before the run starts", non_negative, ">= 0"),
     Param("min_clock_subscribers", 0, "-", "sim mode: subscribers /clock needs before the run starts (the "
           "sim-time nodes)", non_negative, ">= 0"),
@@ -249,6 +250,9 @@ class PlantSimulatorNode(Node):
         self.clock_pub = qos.publisher(self, qos.CLOCK) if self.sim else None
         # in sim mode the plant's diagnostics carry the simulated time, like every other node's
         self.diag = DiagnosticReporter(self, "plant", p["diagnostics_period"], stamp=self._now_stamp)
+        self.recorder_matched: frozenset = frozenset()   # topics the recorder has matched (start-up)
+        if p["wait_for_recorder"]:
+            qos.subscription(self, qos.DIAGNOSTICS, self._on_diagnostics)
         self.create_timer(p["diagnostics_period"], self._report)
         self._running = True
         self._thread = threading.Thread(target=self._run, name="plant_loop", daemon=True)
@@ -266,10 +270,15 @@ class PlantSimulatorNode(Node):
             self.odom_pub.get_subscription_count() >= self.p["min_odom_subscribers"]
 
     def _recorder_on(self, topic: str) -> bool:
-        """The recorder subscribes to `topic` (or is not waited for). By node name: subscriptions
-        between composed nodes are in-process and do not show in the DDS subscriber count."""
-        return not self.p["wait_for_recorder"] or \
-            any(info.node_name == "recorder" for info in self.get_subscriptions_info_by_topic(topic))
+        """The recorder has matched a publisher of `topic` (or is not waited for)."""
+        return not self.p["wait_for_recorder"] or topic in self.recorder_matched
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            if status.name.startswith("recorder:"):
+                matched = status_values(status).get(MATCHED_TOPICS_KEY)
+                if matched is not None:
+                    self.recorder_matched = frozenset(t for t in matched.split(",") if t)
 
     def _wait_ready(self) -> None:
         if self.p["startup_timeout"] == 0:

@@ -3,17 +3,22 @@
 Each message is stored as received (CDR bytes, no deserialisation) with the receive time on the
 node clock (simulated time when use_sim_time is set). The bag is closed cleanly on SIGINT and
 SIGTERM (rclpy turns both into a shutdown; `close()` writes the MCAP summary and metadata.yaml).
+The /diagnostics status lists the topics whose subscription has matched a publisher
+(`matched_topics`), sent at once when that changes: the plant simulator starts its run only when
+they include the tracker's topics (DDS matching between two other processes is not visible in
+the ROS graph).
 """
 from __future__ import annotations
 
 import datetime
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
 from ..bag.writer import STORAGES, BagWriter, qos as bag_qos
 from . import qos
-from .diagnostics import OK, DiagnosticReporter
+from .diagnostics import MATCHED_TOPICS_KEY, OK, DiagnosticReporter
 from .params import Param, declare, one_of, positive
 from .runtime import main_for
 
@@ -25,6 +30,8 @@ PARAMS = (
           lambda v: all("=" in kv for kv in v), "entries of the form key=value"),
     Param("storage", "mcap", "-", "rosbag2 storage: mcap | sqlite3", one_of(*STORAGES), "mcap or sqlite3"),
     Param("diagnostics_period", 1.0, "s", "period of the /diagnostics status", positive, "> 0"),
+    Param("match_check_period", 0.1, "s", "period of the check which topics have matched a publisher "
+          "(a change is reported on /diagnostics at once)", positive, "> 0"),
 )
 
 
@@ -50,13 +57,24 @@ class RecorderNode(Node):
                 topic.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL))
             self._subs.append(self.create_subscription(topic.msg_class, name, self._writer_for(name),
                                                        profile, raw=True))
+        self.matched: tuple = ()
+        self.diag.values[MATCHED_TOPICS_KEY] = ""
         self.create_timer(p["diagnostics_period"], self._report)
+        # on the steady clock: in sim time /clock only runs once the plant, waiting for this, starts
+        self.create_timer(p["match_check_period"], self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording {len(p['topics'])} topics to {self.bag.path}")
 
     def _writer_for(self, name: str):
         def write(data: bytes) -> None:
             self.bag.write(name, self.get_clock().now().nanoseconds, data)
         return write
+
+    def _check_matched(self) -> None:
+        matched = tuple(name for name, sub in zip(self.p["topics"], self._subs) if sub.get_publisher_count() > 0)
+        if matched != self.matched:
+            self.matched = matched
+            self.diag.values[MATCHED_TOPICS_KEY] = ",".join(matched)
+            self.diag.publish()
 
     def _report(self) -> None:
         self.diag.update(OK, "recording", path=str(self.bag.path), messages=sum(self.bag.counts.values()))

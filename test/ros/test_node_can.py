@@ -10,7 +10,6 @@ import pytest
 
 pytest.importorskip("rclpy")
 
-from geometry_msgs.msg import Vector3Stamped  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from msg_bridge import AwoisvCodec, EcuState, SteeringCommandSender, SteeringEcu, decode_frame, open_bus  # noqa: E402
@@ -19,6 +18,7 @@ from awoisv_ros.nodes import qos  # noqa: E402
 from awoisv_ros.nodes.can_bridge import CanBridgeNode  # noqa: E402
 from awoisv_ros.nodes.diagnostics import ERROR, level_of, status_values  # noqa: E402
 from awoisv_ros.nodes.plant_simulator import PlantSimulatorNode  # noqa: E402
+from awoisv_ros.nodes.recorder import RecorderNode  # noqa: E402
 
 DOMAIN_ID = 74
 NS = 1_000_000_000
@@ -231,17 +231,24 @@ def test_plant_topic_mode_steps_per_wheel_command_and_times_out(ros, collect, di
     assert node.link.timeouts == 1
 
 
-def test_plant_start_waits_for_the_recorder_on_each_topic(ros):
+def test_plant_start_waits_until_the_recorder_has_matched_each_topic(ros, tmp_path):
+    """The graph shows a publisher and the recorder's subscription, but they do not match (a
+    volatile publisher, a transient-local subscription): the plant waits until the recorder reports
+    the topic matched."""
+    topic = "/awoisv/reference_path"
     node = ros.add(PlantSimulatorNode(context=ros.context, parameter_overrides=[
         Parameter("can_interface", value="virtual"), Parameter("can_channel", value=f"test_wait_{os.getpid()}"),
         Parameter("startup_timeout", value=30.0), Parameter("settle_time", value=0.0),
-        Parameter("wait_for_topics", value=["/test_wait/topic"]), Parameter("wait_for_recorder", value=True),
+        Parameter("wait_for_topics", value=[topic]), Parameter("wait_for_recorder", value=True),
         Parameter("min_odom_subscribers", value=0), Parameter("scenario", value="case1")]))
+    recorder = ros.add(RecorderNode(context=ros.context, parameter_overrides=[
+        Parameter("bag_path", value=str(tmp_path / "bag")), Parameter("topics", value=[topic])]))
     test = ros.node("wait_test")
-    test.create_publisher(Vector3Stamped, "/test_wait/topic", 1)
-    test.create_subscription(Vector3Stamped, "/test_wait/topic", lambda m: None, 1)
-    assert ros.spin_until(lambda: node.count_subscribers("/test_wait/topic") == 1, 10.0)
-    ros.spin_for(0.5)
-    assert not node._graph_ready() and node.ticks == 0      # a subscriber, but not the recorder: waiting
-    ros.node("recorder").create_subscription(Vector3Stamped, "/test_wait/topic", lambda m: None, 1)
-    assert ros.spin_until(lambda: node.ticks > 0, 10.0)     # the recorder's subscription starts the run
+    test.create_publisher(qos.TOPICS[topic].msg_class, topic, 1)          # volatile: no match
+    assert ros.spin_until(lambda: node.count_subscribers(topic) == 1 and node.count_publishers(topic) == 1, 10.0)
+    ros.spin_for(1.0)
+    assert recorder.matched == () and node.recorder_matched == frozenset()
+    assert not node._graph_ready() and node.ticks == 0
+    qos.publisher(test, topic)                                             # latched, as in the table
+    assert ros.spin_until(lambda: node.ticks > 0, 10.0)
+    assert recorder.matched == (topic,) and node.recorder_matched == {topic}
