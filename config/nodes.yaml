@@ -68,7 +68,7 @@ plant_simulator:
     wait_for_topics: [/awoisv/frenet_state, /awoisv/reference_horizon, /awoisv/steer_cmd,
                       /awoisv/speed_cmd, /awoisv/wheel_cmd]
     min_topic_subscribers: 1                 # [-] DDS subscribers each wait_for_topics topic needs before the run starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)
-    wait_for_recorder: false                 # [-] also wait until the node 'recorder' subscribes to each wait_for_topics topic (the HIL runner: true)
+    wait_for_recorder: false                 # [-] also wait until the recorder reports (/diagnostics, matched_topics) a matched publisher of each wait_for_topics topic (the HIL runner: true)
     min_odom_subscribers: 1                  # [-] subscribers /odom needs before the run starts
     min_clock_subscribers: 0                 # [-] sim mode: subscribers /clock needs before the run starts (the sim-time nodes)
     min_ground_truth_subscribers: 0          # [-] subscribers /awoisv/ground_truth needs before the run starts (the recorder, so the bag holds the truth from the first period)
@@ -91,3 +91,4 @@ recorder:
     metadata: [recorded_by=awoisv_ros recorder]
     storage: mcap                            # [-] rosbag2 storage: mcap | sqlite3
     diagnostics_period: 1.0                  # [s] period of the /diagnostics status
+    match_check_period: 0.1                  # [s] period of the check which topics have matched a publisher (a change is reported on /diagnostics at once)
