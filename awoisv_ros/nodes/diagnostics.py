@@ -45,14 +45,15 @@ def level_of(status) -> int:
 class DiagnosticReporter:
     """Publishes the node's status `<node name>: <aspect>`; `update` sets level/message/values."""
 
-    def __init__(self, node, aspect: str, period: float, stamp=None):
-        """stamp: callable returning the header stamp (default: the node clock's now)."""
+    def __init__(self, node, aspect: str, period: float, stamp=None, clock=None):
+        """stamp: callable returning the header stamp (default: the node clock's now); clock: of
+        the periodic timer (default: the node clock, i.e. simulated time under use_sim_time)."""
         self._node = node
         self._stamp = stamp or (lambda: node.get_clock().now().to_msg())
         self.name = f"{node.get_name()}: {aspect}"
         self._pub = qos.publisher(node, qos.DIAGNOSTICS)
         self.level, self.message, self.values = OK, "starting", {}
-        self._timer = node.create_timer(period, self.publish) if period > 0 else None
+        self._timer = node.create_timer(period, self.publish, clock=clock) if period > 0 else None
 
     def update(self, level: int, message: str, **values) -> None:
         changed = level != self.level or message != self.message

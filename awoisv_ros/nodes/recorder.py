@@ -4,9 +4,9 @@ Each message is stored as received (CDR bytes, no deserialisation) with the rece
 node clock (simulated time when use_sim_time is set). The bag is closed cleanly on SIGINT and
 SIGTERM (rclpy turns both into a shutdown; `close()` writes the MCAP summary and metadata.yaml).
 The /diagnostics status lists the topics whose subscription has matched a publisher
-(`matched_topics`), sent at once when that changes: the plant simulator starts its run only when
-they include the tracker's topics (DDS matching between two other processes is not visible in
-the ROS graph).
+(`matched_topics`), sent at once when that changes and every `diagnostics_period` (steady clock,
+also before a sim-time run starts): the plant simulator starts its run only when they include
+the tracker's topics (DDS matching between two other processes is not visible in the ROS graph).
 """
 from __future__ import annotations
 
@@ -47,7 +47,10 @@ class RecorderNode(Node):
         for entry in p["metadata"]:
             key, _, value = entry.partition("=")
             self.bag.set_metadata(key.strip(), value.strip())
-        self.diag = DiagnosticReporter(self, "recording", p["diagnostics_period"])
+        # timers on the steady clock: in sim time /clock only runs once the plant, which waits for
+        # the recorder's matched_topics, starts
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.diag = DiagnosticReporter(self, "recording", p["diagnostics_period"], clock=steady)
         self._subs = []
         for name in p["topics"]:
             topic = qos.TOPICS[name]
@@ -59,9 +62,8 @@ class RecorderNode(Node):
                                                        profile, raw=True))
         self.matched: tuple = ()
         self.diag.values[MATCHED_TOPICS_KEY] = ""
-        self.create_timer(p["diagnostics_period"], self._report)
-        # on the steady clock: in sim time /clock only runs once the plant, waiting for this, starts
-        self.create_timer(p["match_check_period"], self._check_matched, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(p["diagnostics_period"], self._report, clock=steady)
+        self.create_timer(p["match_check_period"], self._check_matched, clock=steady)
         self.get_logger().info(f"recording {len(p['topics'])} topics to {self.bag.path}")
 
     def _writer_for(self, name: str):

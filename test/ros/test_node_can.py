@@ -231,6 +231,20 @@ def test_plant_topic_mode_steps_per_wheel_command_and_times_out(ros, collect, di
     assert node.link.timeouts == 1
 
 
+def test_sim_time_recorder_reports_its_matched_topics_before_the_clock_runs(ros, collect, diags, tmp_path):
+    """In sim time /clock only runs once the plant starts, and the plant waits for this status: it
+    must go out periodically on the steady clock, not only once when the matched set changes."""
+    topic = "/awoisv/steer_cmd"
+    ros.add(RecorderNode(context=ros.context, parameter_overrides=[
+        Parameter("use_sim_time", value=True), Parameter("diagnostics_period", value=0.3),
+        Parameter("bag_path", value=str(tmp_path / "bag")), Parameter("topics", value=[topic])]))
+    test = ros.node("sim_recorder_test")
+    qos.publisher(test, topic)
+    diag = collect(test, qos.DIAGNOSTICS)
+    assert ros.spin_until(lambda: sum(status_values(st).get("matched_topics") == topic
+                                      for st in diags(diag, "recorder")) >= 3, 10.0)
+
+
 def test_plant_start_waits_until_the_recorder_has_matched_each_topic(ros, tmp_path):
     """The graph shows a publisher and the recorder's subscription, but they do not match (a
     volatile publisher, a transient-local subscription): the plant waits until the recorder reports
