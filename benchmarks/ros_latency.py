@@ -16,10 +16,12 @@ earlier: Case 3 lasts about 85 s) and reports, per control cycle computed by the
   later than the 20 ms period (from the bag and the latency log);
 - missed periods as the plant sees them: 20 ms periods in which the ECU received no complete
   command cycle (these also grow when the plant itself is late: its overruns shorten the next
-  period), each attributed to a cause from the plant's timing record: the tracker (no cycle for
-  that state, or one later than the period from its stamp), the plant (it published the state
-  so late after its tick that the cycle, on time from the stamp, missed the period) or the CAN
-  delivery (the cycle was sent within the period but reached the ECU after it);
+  period), each attributed to a cause from the plant's timing record: no cycle for that state
+  (lost on the way to the tracker or not answered), a cycle later than the period from the
+  state's stamp (the tracker), the plant (it published the state so late after its tick that
+  the cycle, on time from the stamp, missed the period) or the CAN delivery (the cycle was sent
+  within the period but reached the ECU after it); periods the plant itself skipped in a stall
+  longer than a period are counted apart;
 - plant overruns (periods the plant published late), CPU per node and the load average.
 Targets (issue 4): median <= 3 ms, p99 <= 10 ms, zero missed periods.
 """
@@ -79,13 +81,15 @@ def _stats_file(run_dir, name: str) -> dict:
 def missed_by_cause(events, latency_ms: dict, period_ms: float) -> dict:
     """Count the plant's missed-period records (plant_stats.json 'timing_events') by cause;
     latency_ms: odometry stamp (ns) -> latency of its cycle from the stamp to the last frame."""
-    causes = {"tracker": 0, "plant_published_late": 0, "can_delivery": 0}
+    causes = {"no_cycle": 0, "tracker_late": 0, "plant_published_late": 0, "can_delivery": 0}
     for event in events:
         if not event["missed"]:
             continue
         latency = latency_ms.get(event["stamp_ns"])
-        if latency is None or latency > period_ms:
-            causes["tracker"] += 1
+        if latency is None:     # the state did not reach the tracker, or it computed no cycle from it
+            causes["no_cycle"] += 1
+        elif latency > period_ms:
+            causes["tracker_late"] += 1
         elif event["publish_late_ms"] + latency > period_ms:
             causes["plant_published_late"] += 1
         else:
@@ -106,7 +110,7 @@ def answered_states(odom_stamps, latency_ms: dict, period_ms: float):
 
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY,
-            plant_rt_priority: int = PLANT_RT_PRIORITY) -> dict:
+            plant_rt_priority: int | None = None) -> dict:
     load_before = os.getloadavg()
     result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
                                 report=False, compose_tracker=compose_tracker, niceness=niceness,
@@ -140,6 +144,8 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "missed_periods": plant.get("missed_periods"),
         "missed_periods_by_cause": missed_by_cause(plant.get("timing_events", []), latency, period_ms),
         "missed_period_events": [e for e in plant.get("timing_events", []) if e["missed"]],
+        "plant_skipped_periods": plant.get("skipped_periods"),
+        "plant_timing_events_dropped": plant.get("timing_events_dropped"),
         "plant_ticks": plant.get("ticks"),
         "plant_overruns": plant.get("overruns"), "plant_max_late_ms": plant.get("max_late_ms"),
         "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
@@ -166,9 +172,9 @@ def main(argv=None) -> int:
     ap.add_argument("--rt-priority", type=int, default=TRACKER_RT_PRIORITY,
                     help=f"SCHED_FIFO priority of the tracker processes, 0 = normal scheduling (default "
                          f"{TRACKER_RT_PRIORITY}; needs root or an RLIMIT_RTPRIO)")
-    ap.add_argument("--plant-rt-priority", type=int, default=PLANT_RT_PRIORITY,
+    ap.add_argument("--plant-rt-priority", type=int,
                     help=f"SCHED_FIFO priority of the plant when the tracker has one, below it; 0 = normal "
-                         f"scheduling (default {PLANT_RT_PRIORITY})")
+                         f"scheduling (default {PLANT_RT_PRIORITY}, or one below a lower tracker priority)")
     ap.add_argument("--layout", choices=("separate", "composed", "both"), default="both",
                     help="separate: every node its own process; composed: path_preprocessor..can_bridge in "
                          "one process (in-process hand-over), recorder and plant separate; both (default)")

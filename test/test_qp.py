@@ -95,3 +95,17 @@ def test_direct_solver_calls_pass_the_problem_the_public_interface_would(vehicle
     assert ours.ok
     z = np.concatenate([ours.x.ravel(), ours.u.ravel()])
     np.testing.assert_allclose(z, reference.x[:z.size], atol=2e-3)
+
+
+def test_a_solution_is_not_changed_by_the_next_solve(vehicle):
+    """The plan keeps sol.u and sol.x for a shifted fallback: the extension solver must hand out
+    copies, not views of its workspace."""
+    ctrl = LtvMpc(vehicle)
+    ctrl.step(MeasuredState(0.0, 0.3, 0.05, 0.1, 0.02, 5.0), _reference(ctrl.n))
+    first = ctrl.qp.solve()
+    kept_u, kept_x = first.u.copy(), first.x.copy()
+    ctrl.step(MeasuredState(0.1, -0.4, -0.1, 0.0, 0.0, 6.0), _reference(ctrl.n, kappa=-1 / 30, e_ref=-0.3))
+    second = ctrl.qp.solve()
+    assert not np.array_equal(second.u, kept_u)
+    np.testing.assert_array_equal(first.u, kept_u)
+    np.testing.assert_array_equal(first.x, kept_x)

@@ -70,7 +70,8 @@ class HilOptions:
     niceness: int = 0                    # nice increment of the node processes (< 0 needs root)
     low_latency: bool = True             # real time: hold a 0 us CPU wake-up latency request (needs root)
     rt_priority: int = TRACKER_RT_PRIORITY   # real time: SCHED_FIFO priority of the tracker (0: off)
-    plant_rt_priority: int = PLANT_RT_PRIORITY   # real time, tracker under SCHED_FIFO: the plant's (0: off)
+    plant_rt_priority: int | None = None   # real time, tracker under SCHED_FIFO: the plant's (0: off;
+                                           # None: PLANT_RT_PRIORITY, or below a lower tracker priority)
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
 
@@ -253,6 +254,20 @@ def _raise_interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+def plant_rt_priority(tracker: int, requested: int | None) -> int:
+    """SCHED_FIFO priority of the plant's process (0: normal scheduling): `requested`, which must
+    lie below the tracker's, or by default PLANT_RT_PRIORITY capped below it; 0 when the tracker
+    runs normally (a real-time plant would then preempt the device under test)."""
+    if not tracker:
+        return 0
+    if requested is None:
+        return min(PLANT_RT_PRIORITY, tracker - 1)
+    if not 0 <= requested < tracker:
+        raise ValueError(f"plant_rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority below the "
+                         f"tracker's {tracker}, got {requested}")
+    return requested
+
+
 def run_hil(opts: HilOptions, log=print) -> HilResult:
     """Run one HIL scenario (see module doc); returns what happened (never raises on node faults).
     In real time the run holds a CPU wake-up latency request while it lasts (hil/pm_qos.py)."""
@@ -268,9 +283,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     mode = resolve_mode(opts.can)
     if not 0 <= opts.rt_priority <= 99:
         raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
-    if opts.rt_priority and not 0 <= opts.plant_rt_priority < opts.rt_priority:
-        raise ValueError(f"plant_rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority below the "
-                         f"tracker's {opts.rt_priority}, got {opts.plant_rt_priority}")
+    plant_priority = plant_rt_priority(opts.rt_priority, opts.plant_rt_priority)
     scenario = load_scenario(opts.scenario, speed=opts.speed)
     sim_end = opts.duration or scenario.max_time
     timeout = opts.timeout or (sim_end + 60.0 if opts.realtime else 60.0 + 5.0 * sim_end)
@@ -292,9 +305,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     for name, nodes in groups:
         extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
         rt = 0
-        if opts.realtime and opts.rt_priority:
-            rt = opts.rt_priority if name in tracker_procs else \
-                opts.plant_rt_priority if "plant_simulator" in nodes else 0
+        if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
+            rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
         procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
     tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
     plant_scheduling = next(scheduling(procs.procs[n].pid) for n, nodes in groups if "plant_simulator" in nodes)
@@ -410,9 +422,10 @@ def main(argv=None) -> int:
     ap.add_argument("--rt-priority", type=int, default=TRACKER_RT_PRIORITY,
                     help=f"real time: SCHED_FIFO priority 1-99 of the tracker processes, 0 = normal scheduling "
                          f"(default {TRACKER_RT_PRIORITY}; needs root or an RLIMIT_RTPRIO)")
-    ap.add_argument("--plant-rt-priority", type=int, default=PLANT_RT_PRIORITY,
+    ap.add_argument("--plant-rt-priority", type=int,
                     help=f"real time, tracker under SCHED_FIFO: the plant's SCHED_FIFO priority, below the "
-                         f"tracker's; 0 = normal scheduling (default {PLANT_RT_PRIORITY})")
+                         f"tracker's; 0 = normal scheduling (default {PLANT_RT_PRIORITY}, or one below a lower "
+                         f"tracker priority)")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true")
     args = ap.parse_args(argv)

@@ -8,7 +8,9 @@ object and sends the message on DDS (for the recorder and every other process), 
 odometry -> Frenet state -> solver -> wheel angles -> CAN runs without a DDS round trip per hop.
 Those in-process subscribers take no DDS subscription on that topic, so they see each message
 exactly once. Callbacks must not modify the message they receive, nor keep it after they return
-(a publisher may refill the same object for its next message: path_preprocessor's horizon).
+(a publisher may refill the same object for its next message: path_preprocessor's Frenet state
+and horizon, mpc_solver's speed and steer commands; a stamp object kept by a subscriber stays
+valid, as the refill assigns a new one).
 
 DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) and the garbage
 collector's automatic runs are deferred while a callback that came in over DDS runs: every

@@ -229,6 +229,8 @@ class PlantSimulatorNode(Node):
         self.sim = p["time_mode"] == "sim"
         self.t_ns = 0
         self.ticks = self.missed = self.overruns = 0
+        self.skipped = 0   # real time: periods without a tick of their own (the plant a period or more late)
+        self.timing_events_dropped = 0
         self.max_late = 0.0
         self.timing_events: list[dict] = []
         self.wall_start = None
@@ -370,13 +372,17 @@ class PlantSimulatorNode(Node):
             self.missed += int(not got)
             if not self.sim:  # publish the next state on the tick (late: at once, keeping the grid)
                 late = time.monotonic() - next_tick
-                if (late > 0.0 or not got) and len(self.timing_events) < MAX_TIMING_EVENTS:
-                    self.timing_events.append(self._timing_event(stamp_ns, got, t_published - t_tick,
-                                                                 t_published, late))
+                if late > 0.0 or not got:
+                    if len(self.timing_events) < MAX_TIMING_EVENTS:
+                        self.timing_events.append(self._timing_event(stamp_ns, got, t_published - t_tick,
+                                                                     t_published, late))
+                    else:
+                        self.timing_events_dropped += 1
                 if late > 0.0:
                     self.overruns += 1
                     self.max_late = max(self.max_late, late)
                     if late > dt:  # more than a period behind: restart the grid
+                        self.skipped += int(late // dt)
                         next_tick = time.monotonic()
                 else:
                     time.sleep(-late)
@@ -388,8 +394,9 @@ class PlantSimulatorNode(Node):
     def _timing_event(self, stamp_ns: int, got: bool, publish_late: float, t_published: float,
                       next_late: float) -> dict:
         """Record of a real-time period that was missed or overran (times in ms): how late the
-        state went out after its tick, when the command cycle arrived after that publication
-        (None: none in the period) and how late the loop was for the next tick."""
+        publication of the state began after its tick (its stamp is taken then), when the command
+        cycle arrived after that (None: none in the period) and how late the loop was for the
+        next tick."""
         arrival = self.link.cycle_at - t_published
         return {"tick": self.ticks, "stamp_ns": stamp_ns, "missed": not got,
                 "publish_late_ms": round(publish_late * 1e3, 3),
@@ -404,6 +411,7 @@ class PlantSimulatorNode(Node):
                 "ticks": self.ticks, "sim_time_s": sim_time, "wall_time_s": wall,
                 "real_time_factor": sim_time / wall if wall > 0 else 0.0,
                 "missed_periods": self.missed, "overruns": self.overruns, "max_late_ms": self.max_late * 1e3,
+                "skipped_periods": self.skipped, "timing_events_dropped": self.timing_events_dropped,
                 **self.link.values()}
 
     def _report(self) -> None:

@@ -13,7 +13,7 @@ import yaml
 
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.processes import SHM_DIR, ProcessGroup, ShmTracker, scheduling
-from awoisv_ros.hil.runner import HilOptions, _groups, overrides, resolve_mode, run_hil
+from awoisv_ros.hil.runner import HilOptions, _groups, overrides, plant_rt_priority, resolve_mode, run_hil
 
 
 def test_modes_and_process_groups(monkeypatch):
@@ -152,3 +152,11 @@ def test_plant_priority_must_stay_below_the_tracker(tmp_path, plant):
         run_hil(HilOptions(realtime=True, out=str(tmp_path), rt_priority=10, plant_rt_priority=plant),
                 log=lambda *a: None)
     assert not any(tmp_path.iterdir())      # rejected before anything started
+
+
+def test_plant_priority_defaults_below_the_tracker_and_is_off_without_it():
+    assert plant_rt_priority(10, None) == 5
+    assert plant_rt_priority(3, None) == 2           # a lower tracker priority: one below it
+    assert plant_rt_priority(1, None) == 0
+    assert plant_rt_priority(0, None) == plant_rt_priority(0, 5) == 0   # tracker normal: plant normal
+    assert plant_rt_priority(10, 0) == 0 and plant_rt_priority(10, 9) == 9

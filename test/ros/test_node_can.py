@@ -3,6 +3,7 @@ commands, plant_simulator's ECU rejects bad frames, times out to the safe state 
 import json
 import math
 import os
+import time
 
 import can
 import numpy as np
@@ -185,12 +186,22 @@ def test_plant_real_time_records_each_missed_period_with_its_timing(ros, collect
             sender.send(np.zeros(8), 2.0, 1.0)
         missed0, events0 = node.missed, len(node.timing_events)
         ros.spin_for(0.5)                          # the sender falls silent: every period is missed
+        advance, stalled = node._advance, []
+
+        def stall_once(*args):                     # one integration takes 3 periods: a plant stall
+            if not stalled:
+                stalled.append(time.sleep(0.06))
+            advance(*args)
+
+        node._advance = stall_once
+        assert ros.spin_until(lambda: node.skipped >= 1, 3.0)
     finally:
         bus.shutdown()
     node.close()
     silent = [e for e in node.timing_events[events0:] if e["missed"]]
     assert node.missed - missed0 >= 15 and len(silent) >= node.missed - missed0 - 1
-    assert all(e["cycle_after_publish_ms"] is None and 0.0 <= e["publish_late_ms"] < 20.0 for e in silent)
+    assert all(e["cycle_after_publish_ms"] is None and e["publish_late_ms"] >= 0.0 for e in silent)
+    assert any(e["next_tick_late_ms"] > 20.0 for e in node.timing_events[events0:])   # the stall
     assert np.all(np.diff([e["tick"] for e in silent]) >= 1) and np.all(np.diff([e["stamp_ns"] for e in silent]) > 0)
     answered = [e for e in node.timing_events[:events0] if e["cycle_after_publish_ms"] is not None]
     assert all(0.0 < e["cycle_after_publish_ms"] for e in answered)

@@ -1,5 +1,9 @@
 """benchmarks.ros_latency: which states a cycle answered, and the cause of each missed period."""
-from benchmarks.ros_latency import answered_states, missed_by_cause
+import pytest
+
+pytest.importorskip("rclpy")   # benchmarks.ros_latency drives the HIL runner
+
+from benchmarks.ros_latency import answered_states, missed_by_cause  # noqa: E402
 
 
 def _event(stamp_ns, publish_late_ms, missed=True):
@@ -12,13 +16,16 @@ def test_missed_periods_are_attributed_to_tracker_plant_or_can_delivery():
     events = [_event(1, 18.0),          # cycle on time from its stamp, but the state went out 18 ms late
               _event(2, 0.1),           # the cycle itself took longer than the period
               _event(5, 0.2),           # no cycle at all for this state
+              _event(6, 0.3),
               _event(3, 1.0),           # sent 5 ms into the period, still missed: CAN delivery
               _event(4, 30.0, missed=False)]   # an overrun record without a miss: not counted
-    assert missed_by_cause(events, latency, 20.0) == {"tracker": 2, "plant_published_late": 1, "can_delivery": 1}
+    assert missed_by_cause(events, latency, 20.0) == {"no_cycle": 2, "tracker_late": 1, "plant_published_late": 1,
+                                                      "can_delivery": 1}
 
 
 def test_no_events_no_misses():
-    assert missed_by_cause([], {}, 20.0) == {"tracker": 0, "plant_published_late": 0, "can_delivery": 0}
+    assert missed_by_cause([], {}, 20.0) == {"no_cycle": 0, "tracker_late": 0, "plant_published_late": 0,
+                                             "can_delivery": 0}
 
 
 def test_states_are_answered_by_cycles_with_their_stamp_and_watchdog_cycles_are_left_out():
