@@ -108,7 +108,7 @@ def _as_equal_shape(theta, beta):
 def wheel_angles_unchecked(theta, beta, pos, previous=None) -> np.ndarray:
     """`wheel_angles` without input validation, for hot loops that already validated."""
     num, den = _angle_terms(_trig(*_as_equal_shape(theta, beta)), pos)
-    if previous is not None:
+    if previous is not None:   # shaped before the fast path: an incompatible `previous` fails every time
         prev = np.asarray(previous, dtype=float)
         if prev.shape != num.shape:
             prev = np.broadcast_to(prev, num.shape)

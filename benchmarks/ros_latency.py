@@ -130,6 +130,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     cycles, no_cycle, late = answered_states(odom_stamps, latency, period_ms)
     stepped = [s for s in cycles if s in step_ms]          # cycles whose controller status the bag holds
     plant = result.plant
+    events = plant.get("timing_events", [])
     ticks = max(plant.get("ticks", 0), 1)
     return {
         "scenario": scenario, "duration_s": duration, "layout": "tracker composed" if compose_tracker
@@ -142,8 +143,8 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
         "missed_periods": plant.get("missed_periods"),
-        "missed_periods_by_cause": missed_by_cause(plant.get("timing_events", []), latency, period_ms),
-        "missed_period_events": [e for e in plant.get("timing_events", []) if e["missed"]],
+        "missed_periods_by_cause": missed_by_cause(events, latency, period_ms),
+        "missed_period_events": [e for e in events if e["missed"]],
         "plant_skipped_periods": plant.get("skipped_periods"),
         "plant_timing_events_dropped": plant.get("timing_events_dropped"),
         "plant_ticks": plant.get("ticks"),

@@ -302,6 +302,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     log(f"awoisv-hil: {opts.scenario} / {opts.controller}, {'real time' if opts.realtime else 'sim time'}, "
         f"isolation {mode}, ROS_DOMAIN_ID {domain}, run dir {run_dir}")
     tracker_procs = [name for name, nodes in groups if set(nodes) <= set(TRACKER)]
+    plant_proc = next(name for name, nodes in groups if "plant_simulator" in nodes)
     for name, nodes in groups:
         extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
         rt = 0
@@ -309,13 +310,12 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
             rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
         procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
     tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
-    plant_scheduling = next(scheduling(procs.procs[n].pid) for n, nodes in groups if "plant_simulator" in nodes)
+    plant_scheduling = scheduling(procs.procs[plant_proc].pid)
     if opts.realtime:
         log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}, plant: {plant_scheduling}"
             + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
                " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
     monitor = _Monitor(domain)
-    plant_proc = next(name for name, nodes in groups if "plant_simulator" in nodes)
     deaths, killed, interrupted = [], False, False
     monitor_errors, sim_time = {}, 0.0
     t0 = time.monotonic()

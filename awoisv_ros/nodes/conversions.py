@@ -213,7 +213,8 @@ def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
     table = np.frombuffer(b"".join(rows)).reshape(len(rows), width)
     if not np.isfinite(table).all():
         raise MalformedMessage("reference_horizon positions: NaN/Inf")
-    times = [d.sec + 1e-9 * d.nanosec for d in [p.time_from_start for p in points]]   # s
+    offsets = [p.time_from_start for p in points]
+    times = [d.sec + 1e-9 * d.nanosec for d in offsets]   # s
     dt = times[1] - times[0]
     if dt <= 0.0 or any(abs(b - a - dt) > 1e-6 for a, b in zip(times, times[1:])):
         raise MalformedMessage("reference_horizon time_from_start: stages must be equally spaced")

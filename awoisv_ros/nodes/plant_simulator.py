@@ -374,8 +374,7 @@ class PlantSimulatorNode(Node):
                 late = time.monotonic() - next_tick
                 if late > 0.0 or not got:
                     if len(self.timing_events) < MAX_TIMING_EVENTS:
-                        self.timing_events.append(self._timing_event(stamp_ns, got, t_published - t_tick,
-                                                                     t_published, late))
+                        self.timing_events.append(self._timing_event(stamp_ns, got, t_tick, t_published, late))
                     else:
                         self.timing_events_dropped += 1
                 if late > 0.0:
@@ -391,15 +390,14 @@ class PlantSimulatorNode(Node):
             if self.bus is not None and self.ticks % status_every == 0:
                 self.bus.send(self.link.status_frame(), timeout=0.01)
 
-    def _timing_event(self, stamp_ns: int, got: bool, publish_late: float, t_published: float,
-                      next_late: float) -> dict:
+    def _timing_event(self, stamp_ns: int, got: bool, t_tick: float, t_published: float, next_late: float) -> dict:
         """Record of a real-time period that was missed or overran (times in ms): how late the
         publication of the state began after its tick (its stamp is taken then), when the command
         cycle arrived after that (None: none in the period) and how late the loop was for the
-        next tick."""
+        next tick. t_tick, t_published: time.monotonic() s; next_late: s."""
         arrival = self.link.cycle_at - t_published
         return {"tick": self.ticks, "stamp_ns": stamp_ns, "missed": not got,
-                "publish_late_ms": round(publish_late * 1e3, 3),
+                "publish_late_ms": round((t_published - t_tick) * 1e3, 3),
                 "cycle_after_publish_ms": round(arrival * 1e3, 3) if got and arrival > 0.0 else None,
                 "next_tick_late_ms": round(max(next_late, 0.0) * 1e3, 3)}
 
