@@ -18,12 +18,17 @@ path_preprocessor:
     search_window: 5.0                       # [m] half-width of the projection search around the previous s
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
     stats_file: ""                           # [-] real time: write the odometry receive times (JSON) here at shutdown ('' = off)
+    max_path_poses: 20000                    # [poses] refuse a /awoisv/path_input Path with more poses
+    max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)
+    max_stamp_age: 2.0                       # [s] refuse input stamped further behind the node clock (diagnosed)
 mpc_solver:
   ros__parameters:
     vehicle_file: ""                         # [-] vehicle YAML ('' = config/vehicle_4axle.yaml)
     watchdog_periods: 3                      # [periods] inputs older than this -> safe stop + ERROR
     accel_limit: 1.0                         # [m/s^2] acceleration limit sent with the speed set-point
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
+    max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)
+    max_stamp_age: 2.0                       # [s] refuse input stamped further behind the node clock (diagnosed)
 wheel_angles:
   ros__parameters:
     vehicle_file: ""                         # [-] vehicle YAML ('' = config/vehicle_4axle.yaml)
@@ -34,6 +39,8 @@ wheel_angles:
     standstill_speed: 0.05                   # [m/s] |v| and |set-point| below this count as standstill
     watchdog_periods: 3                      # [periods] steer_cmd older than this -> ERROR diagnostic
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
+    max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)
+    max_stamp_age: 2.0                       # [s] refuse input stamped further behind the node clock (diagnosed)
 can_bridge:
   ros__parameters:
     vehicle_file: ""                         # [-] vehicle YAML ('' = config/vehicle_4axle.yaml)

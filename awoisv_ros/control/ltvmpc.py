@@ -53,8 +53,10 @@ def project_input(u, input_limit: float, half_width: float) -> np.ndarray:
 
 
 class FallbackPlan:
-    """The last good plan, replayed shifted in time after solver failures, for at most
-    `max_steps` consecutive control steps."""
+    """The last good plan, replayed shifted in time after solver failures. Degraded steps (each
+    replayed step) are counted until `max_steps` consecutive accurate solves clear the count, so
+    failures interleaved with inaccurate or isolated good solves still end in a safe stop after
+    `max_steps` replayed steps; an inaccurate solve stores its plan but does not clear the count."""
 
     def __init__(self, max_steps: int):
         self.max_steps = max_steps
@@ -63,17 +65,33 @@ class FallbackPlan:
     def clear(self) -> None:
         self.u: np.ndarray | None = None   # (N, 2) inputs
         self.x: np.ndarray | None = None   # (N+1, 5) predicted states, absolute s
-        self.steps = 0
+        self.age = 0        # control steps since the plan was stored
+        self.steps = 0      # degraded (replayed) steps since the last run of accurate solves
+        self.clean_run = 0  # consecutive accurate solves
 
-    def store(self, u: np.ndarray, x: np.ndarray) -> None:
-        self.u, self.x, self.steps = u.copy(), x.copy(), 0
+    def store(self, u: np.ndarray, x: np.ndarray, accurate: bool = True) -> None:
+        self.u, self.x, self.age = u.copy(), x.copy(), 0
+        self.clean_run = self.clean_run + 1 if accurate else 0
+        if self.clean_run >= self.max_steps:
+            self.steps = 0
+
+    @property
+    def exhausted(self) -> bool:
+        """max_steps degraded steps used up: safe stop until max_steps accurate solves in a row."""
+        return self.steps >= self.max_steps
+
+    def exhausted_reason(self, solver_status: str) -> str:
+        return (f"solver: {solver_status}; {self.steps} degraded steps, safe stop until "
+                f"{self.max_steps} accurate solves in a row ({self.clean_run} so far)")
 
     def next(self, control_period: float, mpc_period: float):
         """(input, remaining predicted states) at the elapsed time, or None when exhausted."""
+        self.clean_run = 0
         if self.u is None or self.steps >= self.max_steps:
             return None
         self.steps += 1
-        k = min(int(self.steps * control_period / mpc_period), len(self.u) - 1)
+        self.age += 1
+        k = min(int(self.age * control_period / mpc_period), len(self.u) - 1)
         return self.u[k], self.x[k:]
 
 
@@ -181,13 +199,16 @@ class LtvMpc:
         if sol.ok:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
             predicted = sol.x + _UNIT_S * s0
-            self.plan.store(sol.u, predicted)
+            self.plan.store(sol.u, predicted, accurate=status is SolveStatus.SOLVED)
+            if self.plan.exhausted:
+                return self._safe_command(self.plan.exhausted_reason(sol.status), SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, reason = sol.u[0], ""
         else:
             plan = self.plan.next(cfg.control_period, cfg.mpc_period)
             if plan is None:
-                return self._safe_command(f"solver: {sol.status}; no previous plan to fall back on",
-                                          SolveStatus.SAFE_STOP, t0, sol)
+                reason = (self.plan.exhausted_reason(sol.status) if self.plan.u is not None
+                          else f"solver: {sol.status}; no previous plan to fall back on")
+                return self._safe_command(reason, SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, predicted = plan
             status, reason = SolveStatus.SHIFTED_PREVIOUS, f"solver: {sol.status}"
         x_first = (sol.x[0] if sol.ok else x_init) + _UNIT_S * s0

@@ -233,13 +233,16 @@ class Nmpc:
         sol = self._solve(meas.as_array(), params)
         if sol.ok:
             status = SolveStatus.SOLVED if sol.accurate else SolveStatus.SOLVED_INACCURATE
-            self.plan.store(sol.u, sol.x)
+            self.plan.store(sol.u, sol.x, accurate=sol.accurate)
+            if self.plan.exhausted:
+                return self._safe_command(self.plan.exhausted_reason(sol.status), SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, reason, predicted = sol.u[0], "", sol.x
         else:
             plan = self.plan.next(self.cfg.control_period, self.cfg.mpc_period)
             if plan is None:
-                return self._safe_command(f"solver: {sol.status}; no previous plan to fall back on",
-                                          SolveStatus.SAFE_STOP, t0, sol)
+                reason = (self.plan.exhausted_reason(sol.status) if self.plan.u is not None
+                          else f"solver: {sol.status}; no previous plan to fall back on")
+                return self._safe_command(reason, SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, predicted = plan
             status, reason = SolveStatus.SHIFTED_PREVIOUS, f"solver: {sol.status}"
         u = self._project(u_nominal)

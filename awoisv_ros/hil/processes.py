@@ -5,18 +5,26 @@ nodes in order) with PR_SET_PDEATHSIG = SIGTERM, so a runner that dies takes its
 (no orphans). `stop` sends SIGINT, then SIGTERM, then SIGKILL, each after a grace period.
 Fast DDS leaves /dev/shm/fastrtps_* segments behind when a process is killed: `ShmTracker`
 records the segments our processes map while they run and, after they exited, removes those
-(and their lock companions) that no live process still uses.
+(and their lock companions) that no live process still uses. It also keeps that record, with the
+runner's and the nodes' process ids, in a registry file (RUN_REGISTRY/<pid>.json, atomically
+replaced on each change), so that a runner killed with SIGKILL leaves what the next start needs:
+`clean_dead_runs` removes the files of runs whose processes are all dead (never a file any live
+process maps or holds open: other programs run DDS on the same machine) and marks their
+hil_summary.json 'aborted'.
 """
 from __future__ import annotations
 
 import ctypes
+import json
 import os
 import signal
 import subprocess
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 SHM_DIR = Path("/dev/shm")
+RUN_REGISTRY = Path(tempfile.gettempdir()) / "awoisv_hil_runs"
 _PR_SET_PDEATHSIG = 1
 _LIBC = ctypes.CDLL(None, use_errno=True)
 
@@ -154,15 +162,55 @@ def _in_use() -> set[str]:
     return used
 
 
-class ShmTracker:
-    """Fast DDS shared-memory files used by our processes (observed while they run)."""
+def write_json_atomic(path: Path, data) -> None:
+    """Write `data` as JSON to `path` through a temporary file and a rename (never half-written)."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=str))
+    os.replace(tmp, path)
 
-    def __init__(self):
+
+def process_start(pid: int) -> int | None:
+    """Start time of process `pid` (clock ticks since boot; tells a reused pid apart), None if gone."""
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _alive(pid: int, start) -> bool:
+    return start is not None and process_start(pid) == start
+
+
+class ShmTracker:
+    """Fast DDS shared-memory files used by our processes (observed while they run); with a
+    `registry` file, the record survives the runner (see the module doc)."""
+
+    def __init__(self, registry: Path | None = None, run_dir: Path | None = None):
         self.seen: set[str] = set()
+        self.registry, self.run_dir = registry, run_dir
+        self._pids: dict[int, int | None] = {}
+        self._saved: tuple = ()
 
     def observe(self, pids) -> None:
         for pid in pids:
+            self._pids.setdefault(pid, process_start(pid))
             self.seen |= {n for n in _mapped_shm(pid) if "fastrtps" in n or "fast_datasharing" in n}
+        self._save()
+
+    def _save(self) -> None:
+        state = (frozenset(self.seen), frozenset(self._pids))
+        if self.registry is None or state == self._saved:
+            return
+        self.registry.parent.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(self.registry, {
+            "runner": [os.getpid(), process_start(os.getpid())], "run_dir": str(self.run_dir or ""),
+            "pids": [[p, t] for p, t in sorted(self._pids.items())], "shm": sorted(self.seen)})
+        self._saved = state
+
+    def forget(self) -> None:
+        """The run ended and cleaned up: drop its registry file."""
+        if self.registry is not None:
+            self.registry.unlink(missing_ok=True)
 
     @staticmethod
     def _group(name: str) -> tuple[str, ...]:
@@ -189,3 +237,30 @@ class ShmTracker:
                     continue
         return sorted(removed)
 
+
+def clean_dead_runs(registry_dir: Path = RUN_REGISTRY) -> list[str]:
+    """Remove the shared-memory files of earlier runs whose runner and node processes are all dead
+    (files some live process uses stay), mark their summaries 'aborted'; return the removed names."""
+    removed = []
+    for entry in sorted(registry_dir.glob("*.json")) if registry_dir.is_dir() else []:
+        try:
+            record = json.loads(entry.read_text())
+            pids = [tuple(record["runner"]), *(tuple(p) for p in record["pids"])]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue   # being written or not ours: leave it
+        if any(_alive(pid, start) for pid, start in pids):
+            continue   # a live run (or a node that outlived its runner): not dead
+        tracker = ShmTracker()
+        tracker.seen = set(record.get("shm", []))
+        removed += tracker.cleanup()
+        summary = Path(record.get("run_dir") or "/nonexistent") / "hil_summary.json"
+        try:
+            data = json.loads(summary.read_text())
+            if data.get("status") == "running":
+                data.update(status="aborted", failure="the runner died before the end of the run "
+                            "(found by a later awoisv-hil start)")
+                write_json_atomic(summary, data)
+        except (OSError, ValueError, AttributeError):
+            pass
+        entry.unlink(missing_ok=True)
+    return sorted(removed)

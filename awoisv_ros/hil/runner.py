@@ -8,6 +8,14 @@ that order (SIGINT, then SIGTERM, then SIGKILL), removes the shared-memory files
 left, and writes the report (awoisv_ros.bag.report) into the run directory. A process that dies
 during the run is reported on /diagnostics and in hil_summary.json; the others keep their safe
 state (watchdogs, ECU timeout) until the runner stops them. Traffic isolation: hil/isolation.py.
+
+A run passes only when it reached the scenario's end: path_preprocessor's 'finished' is checked
+against the scenario's stop rule and the runner's own clock (a bad stamp cannot end a run early);
+a run that stopped before (wall timeout, dead process, SIGINT/SIGTERM, a bogus finish) fails with
+`status: failed` and the reason in hil_summary.json and a non-zero exit code. hil_summary.json is
+written at the start, replaced atomically about once a second while the run lasts and finally at
+the end. SIGINT/SIGTERM at any moment (also while the processes start) stop the run in order. At
+start the runner removes what dead earlier runs left in /dev/shm (processes.clean_dead_runs).
 """
 from __future__ import annotations
 
@@ -29,7 +37,7 @@ from msg_bridge import DEFAULT_UDP_GROUP
 
 from ..nodes.params import MPC_FILE, NODES_FILE
 from . import isolation, pm_qos
-from .processes import ProcessGroup, ShmTracker, scheduling
+from .processes import RUN_REGISTRY, ProcessGroup, ShmTracker, clean_dead_runs, scheduling, write_json_atomic
 
 TRACKER = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
 # Real time: extra nice increments of the processes that are not the device under test. On a HIL
@@ -97,10 +105,33 @@ class HilResult:
     cpu_latency_request: str = "off"   # real time: PM QoS wake-up latency request (hil/pm_qos.py)
     tracker_scheduling: str = "normal"   # real time: what the tracker processes got (SCHED_FIFO n / normal)
     plant_scheduling: str = "normal"     # real time: what the plant's process got
+    failure: str = ""                    # why the run did not reach the scenario's end ('' if it did)
+    removed_dead_run_shm: list = field(default_factory=list)   # removed at start: left by dead runs
 
     @property
     def ok(self) -> bool:
         return self.finished and not self.deaths and all(c == 0 for c in self.exit_codes.values())
+
+    @property
+    def status(self) -> str:
+        return "finished" if self.ok else "failed"
+
+
+def finish_failure(values: dict, stop_s: float, end_t: float, run_time: float, slack: float = 1.0) -> str:
+    """'' when path_preprocessor's 'finished' report (its values s in m, t in s from the first
+    odometry) is the scenario's end: s >= stop_s or t >= end_t, and t not more than `slack` s ahead
+    of the runner's own scenario clock `run_time` (s); else the reason it is not."""
+    try:
+        s, t = float(values.get("s", "nan")), float(values.get("t", "nan"))
+    except ValueError:
+        return f"path_preprocessor reported 'finished' with unreadable values {values}"
+    if not (s >= stop_s or t >= end_t - 1e-6):
+        return (f"path_preprocessor reported 'finished' at s = {s:.2f} m, t = {t:.2f} s, before the "
+                f"scenario's end (s = {stop_s:.2f} m or t = {end_t:.2f} s)")
+    if not t <= run_time + slack:
+        return (f"path_preprocessor reported 'finished' at t = {t:.2f} s of odometry time, but the run's "
+                f"clock is at {run_time:.2f} s (bad odometry stamps?)")
+    return ""
 
 
 def resolve_mode(requested: str) -> str:
@@ -184,7 +215,7 @@ class _Monitor:
         from rosgraph_msgs.msg import Clock
 
         from ..nodes import qos
-        from ..nodes.diagnostics import ERROR, array_msg, level_of, status_msg
+        from ..nodes.diagnostics import ERROR, array_msg, level_of, status_msg, status_values
 
         self._rclpy, self._array, self._status, self._error = rclpy, array_msg, status_msg, ERROR
         from rclpy.signals import SignalHandlerOptions
@@ -196,6 +227,7 @@ class _Monitor:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.finished = False
+        self.finish_values: dict = {}
         self.sim_time = 0.0
         self.odom_seen = False
         self.first_odom_wall: float | None = None
@@ -203,8 +235,8 @@ class _Monitor:
 
         def on_diag(msg):
             for st in msg.status:
-                if st.name.startswith("path_preprocessor") and st.message == "finished":
-                    self.finished = True
+                if st.name.startswith("path_preprocessor") and st.message == "finished" and not self.finished:
+                    self.finished, self.finish_values = True, status_values(st)
                 if level_of(st) == ERROR and not st.name.startswith("hil_runner"):
                     self.errors.setdefault(st.name, st.message)
 
@@ -250,8 +282,17 @@ def _latency(stats_file: Path) -> dict:
     return out
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
+class _StopRequest:
+    """SIGINT/SIGTERM handler of the run: records the signal; the run loop stops at its next turn."""
+
+    def __init__(self):
+        self.signum = 0
+
+    def __call__(self, signum, frame) -> None:
+        self.signum = signum
+
+    def __bool__(self) -> bool:
+        return bool(self.signum)
 
 
 def plant_rt_priority(tracker: int, requested: int | None) -> int:
@@ -297,33 +338,49 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
     procs = ProcessGroup(env, run_dir / "logs", opts.niceness)
-    shm = ShmTracker()
+    removed_dead = clean_dead_runs()
+    if removed_dead:
+        log(f"awoisv-hil: removed {len(removed_dead)} shared-memory files left by dead earlier runs")
+    shm = ShmTracker(RUN_REGISTRY / f"{os.getpid()}.json", run_dir)
     groups = _groups(mode, opts.compose_tracker)
     log(f"awoisv-hil: {opts.scenario} / {opts.controller}, {'real time' if opts.realtime else 'sim time'}, "
         f"isolation {mode}, ROS_DOMAIN_ID {domain}, run dir {run_dir}")
     tracker_procs = [name for name, nodes in groups if set(nodes) <= set(TRACKER)]
     plant_proc = next(name for name, nodes in groups if "plant_simulator" in nodes)
-    for name, nodes in groups:
-        extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
-        rt = 0
-        if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
-            rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
-        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
-    tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
-    plant_scheduling = scheduling(procs.procs[plant_proc].pid)
-    if opts.realtime:
-        log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}, plant: {plant_scheduling}"
-            + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
-               " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
-    monitor = _Monitor(domain)
-    deaths, killed, interrupted = [], False, False
-    monitor_errors, sim_time = {}, 0.0
+    summary = run_dir / "hil_summary.json"
+    progress = {"status": "running", "pid": os.getpid(), "run_dir": str(run_dir), "mode": mode, "domain_id": domain,
+                "sim_time_s": 0.0, "wall_time_s": 0.0, "deaths": [], "errors": []}
+    write_json_atomic(summary, progress)
+    stop = _StopRequest()
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    monitor = None
+    deaths, killed = [], False
+    monitor_errors, sim_time, stop_reason = {}, 0.0, ""
+    tracker_scheduling = plant_scheduling = "normal"
     t0 = time.monotonic()
     t_fail = t_over = None
     cpu_start = None
-    previous_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    codes, cpu, removed = {}, {}, []
     try:
-        while True:
+        for name, nodes in groups:
+            if stop:
+                break
+            extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
+            rt = 0
+            if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
+                rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
+            procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
+            shm.observe(procs.pids())   # registered at once: a runner killed now leaves a record
+        if not stop:
+            tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
+            plant_scheduling = scheduling(procs.procs[plant_proc].pid)
+            if opts.realtime:
+                log(f"awoisv-hil: tracker scheduling: {tracker_scheduling}, plant: {plant_scheduling}"
+                    + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
+                       " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
+            monitor = _Monitor(domain)
+        t_progress = time.monotonic()
+        while monitor is not None and not stop:
             monitor.spin(0.1)
             shm.observe(procs.pids())
             elapsed = time.monotonic() - t0
@@ -345,51 +402,70 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                     log(f"awoisv-hil: ERROR process {name} exited with code {code}; the others keep "
                         f"their safe state")
                     t_fail = t_fail or time.monotonic()
+            if time.monotonic() - t_progress >= 1.0:
+                t_progress = time.monotonic()
+                progress.update(sim_time_s=round(sim_time, 3), wall_time_s=round(elapsed, 3), deaths=deaths,
+                                errors=[f"{k}: {v}" for k, v in sorted(monitor.errors.items())])
+                write_json_atomic(summary, progress)
             if monitor.finished:
                 break
             if plant_proc in [d["process"] for d in deaths]:
+                stop_reason = f"the plant's process {plant_proc} died"
                 break
             if t_fail is not None and time.monotonic() - t_fail > opts.failure_grace:
+                stop_reason = "a process died"
                 break
             if opts.duration and sim_time >= opts.duration + 1.0:
                 # past the duration: give path_preprocessor's 'finished' status the same wall-clock
                 # grace as a failure (at several times real time 1 s of scenario is a few 100 ms)
                 t_over = t_over or time.monotonic()
                 if time.monotonic() - t_over > opts.failure_grace:
+                    stop_reason = f"--duration {opts.duration} s passed without path_preprocessor's 'finished'"
                     break
             if elapsed > timeout:
-                log(f"awoisv-hil: wall timeout {timeout:.0f} s")
+                stop_reason = f"wall timeout {timeout:.0f} s"
+                log(f"awoisv-hil: {stop_reason}")
                 break
-        for _ in range(3):
-            monitor.spin(0.05)
-        monitor_errors = dict(monitor.errors)   # what the nodes reported while the run was on
-    except KeyboardInterrupt:
-        interrupted = True
-        monitor_errors = dict(monitor.errors)
-        log("awoisv-hil: interrupted, stopping the nodes")
+        if monitor is not None and not stop:
+            for _ in range(3):
+                monitor.spin(0.05)
+        if stop:
+            stop_reason = f"interrupted by {signal.Signals(stop.signum).name}"
+            log(f"awoisv-hil: {stop_reason}, stopping the nodes")
+        if monitor is not None:
+            monitor_errors = dict(monitor.errors)   # what the nodes reported while the run was on
     finally:
-        signal.signal(signal.SIGTERM, previous_term)
         stop_order = [plant_proc] + [n for n, _ in groups if n not in (plant_proc, "recorder")] + ["recorder"]
         shm.observe(procs.pids())
         cpu_end = procs.cpu_seconds()
         cpu = {n: round(cpu_end[n] - (cpu_start or {}).get(n, 0.0), 3) for n in cpu_end}
         codes = procs.stop(stop_order)
-        finished = monitor.finished
-        sim_time = monitor.sim_time if not opts.realtime else sim_time
-        shm.observe([os.getpid()])
-        monitor.close()
+        if monitor is not None:
+            sim_time = monitor.sim_time if not opts.realtime else sim_time
+            shm.observe([os.getpid()])
+            monitor.close()
         removed = shm.cleanup()
+        shm.forget()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     wall = time.monotonic() - t0
     for d in deaths:
         codes.pop(d["process"], None)
+    finished = monitor is not None and monitor.finished
+    failure = stop_reason
+    if finished:
+        failure = finish_failure(monitor.finish_values, scenario.stop_s, min(sim_end, scenario.max_time), sim_time)
+        finished = not failure
+    elif not failure:
+        failure = "the run stopped before the scenario's end"
     plant = json.loads((run_dir / "plant_stats.json").read_text()) if (run_dir / "plant_stats.json").is_file() else {}
     result = HilResult(str(run_dir), str(run_dir / "bag"), mode, domain, finished, wall,
                        plant.get("sim_time_s", sim_time), codes, deaths,
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
-                       + (["interrupted"] if interrupted else []),
+                       + (["interrupted"] if stop else []),
                        removed, sorted(shm.candidates()), plant, cpu,
                        _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling,
-                       plant_scheduling)
+                       plant_scheduling, "" if finished else failure, removed_dead)
     if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
         from ..bag.report import report
 
@@ -397,7 +473,12 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
             result.metrics = report(run_dir / "bag", run_dir / "report")
         except ValueError as exc:
             result.errors.append(f"report: {exc}")
-    (run_dir / "hil_summary.json").write_text(json.dumps(asdict(result), indent=2, default=str))
+    if deaths and not result.failure:
+        result.failure = "a process died: " + ", ".join(d["process"] for d in deaths)
+    elif not result.ok and not result.failure:
+        result.failure = "a process exited with an error: " + ", ".join(
+            f"{n} ({c})" for n, c in sorted(codes.items()) if c != 0)
+    write_json_atomic(summary, {"status": result.status, **asdict(result)})
     return result
 
 
@@ -441,6 +522,9 @@ def main(argv=None) -> int:
     except ValueError as exc:
         print(f"awoisv-hil: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:   # SIGINT before the run's own handler was in place: nothing started yet
+        print("awoisv-hil: interrupted before the run started", file=sys.stderr)
+        return 130
     print(f"awoisv-hil: {'finished' if result.finished else 'NOT finished'} after {result.wall_time_s:.1f} s wall, "
           f"{result.sim_time_s:.1f} s scenario time; plant: missed periods {result.plant.get('missed_periods')}, "
           f"real-time factor {result.plant.get('real_time_factor', math.nan):.2f}")
@@ -459,6 +543,9 @@ def main(argv=None) -> int:
               f"{m['heading_error_max_deg']:.2f}), solve time median {m['solve_time_median_ms']:.2f} ms; "
               f"report in {Path(result.run_dir) / 'report'}")
     print(f"awoisv-hil: removed {len(result.removed_shm)} leftover shared-memory files; bag {result.bag}")
+    if not result.ok:
+        print(f"awoisv-hil: FAILED: {result.failure or 'a process exited with an error'} "
+              f"(summary {Path(result.run_dir) / 'hil_summary.json'})", file=sys.stderr)
     return 0 if result.ok else 1
 
 

@@ -104,6 +104,10 @@ class CanBridgeNode(Node):
             self._drop("malformed wheel_cmd", str(exc))
             return
         stamp_ns = cv.ns_from_stamp(msg.header.stamp)
+        if self._now() - stamp_ns * 1e-9 > self.watchdog.timeout or self.watchdog.is_stale:
+            self._last_drop = "wheel_cmd stale: not sent"   # the tick sends SafeStopReq, once per period
+            self.watchdog.feed("wheel_cmd", stamp_ns * 1e-9)
+            return
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
             cmd = self.speed[1]
             sent = self._send(angles, cmd.speed, cmd.accel_limit, cmd.safe_stop)

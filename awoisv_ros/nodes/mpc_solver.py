@@ -5,7 +5,11 @@ arrived; the outputs carry that stamp. Publishes the theta_R-beta_R command, the
 (set-point from the reference, or a safe stop) and a per-cycle solver status on
 /awoisv/mpc_status in the pattern of Autoware's MPC solve checker. A watchdog on the node clock
 turns inputs older than `watchdog_periods` periods into a safe stop (held theta_R-beta_R,
-deceleration at `safe_deceleration`) with an ERROR diagnostic until fresh inputs return.
+deceleration at `safe_deceleration`) with an ERROR diagnostic until fresh inputs return. A pair
+older than the watchdog window is never stepped on (its command would be a drive command from
+stale data): while inputs are stale or refused the only output is the watchdog's safe stop, one
+per control period. Inputs stamped outside [now - max_stamp_age, now + max_stamp_future] of the
+node clock are refused (WARN, counted) and do not feed the watchdog.
 """
 from __future__ import annotations
 
@@ -19,7 +23,7 @@ from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter, array_msg, status_msg
-from .params import MPC_FILE, Param, config_path, declare, one_of, positive
+from .params import MPC_FILE, STAMP_PARAMS, Param, config_path, declare, one_of, positive, stamp_window
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
@@ -67,6 +71,7 @@ NODE_PARAMS = (
     Param("watchdog_periods", 3, "periods", "inputs older than this -> safe stop + ERROR", positive, "> 0"),
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+    *STAMP_PARAMS,
 )
 PARAMS = NODE_PARAMS + controller_params()
 
@@ -97,7 +102,8 @@ class MpcSolverNode(Node):
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("frenet_state", "reference_horizon"), self.cfg.control_period,
-                                          self.p["watchdog_periods"])
+                                          self.p["watchdog_periods"], window=stamp_window(self.p))
+        self.stale_refused = 0   # pairs not stepped on: older than the watchdog window
         self.diag = DiagnosticReporter(self, "solver", self.p["diagnostics_period"])
         self.steer_pub = qos.publisher(self, qos.STEER_CMD)
         self.speed_pub = qos.publisher(self, qos.SPEED_CMD)
@@ -120,8 +126,12 @@ class MpcSolverNode(Node):
         except cv.MalformedMessage as exc:
             self._drop("malformed frenet_state", str(exc))
             return
-        self.frenet = (cv.ns_from_stamp(msg.header.stamp), msg.header.stamp, state)
-        self.watchdog.feed("frenet_state", self.frenet[0] * 1e-9)
+        stamp_ns = cv.ns_from_stamp(msg.header.stamp)
+        refusal = self.watchdog.admit("frenet_state", stamp_ns * 1e-9, self._now())
+        if refusal:
+            self._drop("frenet_state stamp refused", refusal)
+            return
+        self.frenet = (stamp_ns, msg.header.stamp, state)
         self._try_step()
 
     def _on_horizon(self, msg) -> None:
@@ -136,8 +146,12 @@ class MpcSolverNode(Node):
         except cv.MalformedMessage as exc:
             self._drop("malformed reference_horizon", str(exc))
             return
-        self.horizon = (cv.ns_from_stamp(msg.header.stamp), horizon)
-        self.watchdog.feed("reference_horizon", self.horizon[0] * 1e-9)
+        stamp_ns = cv.ns_from_stamp(msg.header.stamp)
+        refusal = self.watchdog.admit("reference_horizon", stamp_ns * 1e-9, self._now())
+        if refusal:
+            self._drop("reference_horizon stamp refused", refusal)
+            return
+        self.horizon = (stamp_ns, horizon)
         self._try_step()
 
     def _try_step(self) -> None:
@@ -145,6 +159,10 @@ class MpcSolverNode(Node):
             return
         stamp_ns, stamp, state = self.frenet
         if self.horizon[0] != stamp_ns or stamp_ns == self.last_solved_ns:
+            return
+        if self.safe_stopping or self._now() - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
+            self.stale_refused += 1   # the watchdog's timer sends the safe stop, once per period
+            self._last_drop = "stale input: pair not stepped on"
             return
         self.last_solved_ns = stamp_ns
         horizon = self.horizon[1]
@@ -167,7 +185,6 @@ class MpcSolverNode(Node):
         self.speed_pub.publish(self._speed_msg)
         self.steer_pub.publish(self._steer_msg)
         self.status_pub.publish(array_msg(stamp, [self._solve_status(cmd)]))
-        self.safe_stopping = False
 
     def _solve_status(self, cmd):
         values = {"controller": self.cfg.controller, "status": cmd.status.value, "iterations": cmd.iterations,
@@ -184,7 +201,8 @@ class MpcSolverNode(Node):
         now = self._now()
         stale = self.watchdog.check(now)
         counts = dict(steps=self.steps, solver_failures=self.failures, stale_trips=self.watchdog.trips,
-                      dropped=self.drops.total, controller=self.cfg.controller)
+                      dropped=self.drops.total, stale_pairs_refused=self.stale_refused,
+                      stamps_refused=self.watchdog.refused, controller=self.cfg.controller)
         if stale:
             # Safe stop: hold theta_R-beta_R (so the wheels hold) and decelerate to standstill.
             stamp = self.get_clock().now().to_msg()
@@ -193,8 +211,15 @@ class MpcSolverNode(Node):
             if not self.safe_stopping:
                 self.get_logger().error(f"stale input {', '.join(stale)}: safe stop")
             self.safe_stopping = True
-            self.diag.update(ERROR, f"stale input: {', '.join(stale)}; safe stop", **counts)
-        elif self.controller_stop:
+            cause = f" ({self._last_drop})" if self._last_drop else ""
+            self.diag.update(ERROR, f"stale input: {', '.join(stale)}{cause}; safe stop", **counts)
+            self._last_drop = ""
+            return
+        if self.safe_stopping:   # steps resume with the first pair after a fresh check
+            self.get_logger().info("inputs fresh again: stepping")
+            self.safe_stopping = False
+            self._try_step()
+        if self.controller_stop:
             self.diag.update(ERROR, f"controller safe stop: {self.controller_stop}", **counts)
         elif self._last_drop:
             self.diag.update(WARN, f"dropped messages: {self._last_drop}", **counts)

@@ -84,3 +84,18 @@ def config_path(value: str, default: Path) -> Path:
     if not path.is_absolute() and not path.exists():
         path = CONFIG_DIR / path
     return path
+
+
+# Bounds of the accepted header stamps against the node clock (nodes/watchdog.py StampWindow)
+STAMP_PARAMS = (
+    Param("max_stamp_future", 0.5, "s", "refuse input stamped further ahead of the node clock (diagnosed)",
+          non_negative, ">= 0"),
+    Param("max_stamp_age", 2.0, "s", "refuse input stamped further behind the node clock (diagnosed)",
+          positive, "> 0"),
+)
+
+
+def stamp_window(values: dict):
+    """The StampWindow of a node's declared STAMP_PARAMS values."""
+    from .watchdog import StampWindow
+    return StampWindow(values["max_stamp_future"], values["max_stamp_age"])

@@ -4,6 +4,11 @@ Loads a scenario (or takes a nav_msgs/Path on /awoisv/path_input), publishes it 
 /awoisv/reference_path and, for every odometry sample, the Frenet state and the reference at the
 N+1 MPC stages, stamped with the odometry stamp (so downstream nodes pair them exactly). Reports
 'finished' on /diagnostics when the scenario's stop rule (or `duration`) is met.
+
+Refused input (WARN diagnostic, counted, nothing published for it): odometry in another frame,
+not newer than the last, or stamped outside [now - max_stamp_age, now + max_stamp_future] of the
+node clock (a clock that jumps back forgets the last stamp, so the node recovers); a Path in
+another frame than `frame_id`, with more than `max_path_poses` poses or fewer than 2 finite ones.
 """
 from __future__ import annotations
 
@@ -21,7 +26,7 @@ from ..frenet.horizon import horizon_speed
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
-from .params import Param, declare, non_negative, one_of, positive
+from .params import STAMP_PARAMS, Param, declare, non_negative, one_of, positive, stamp_window
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
@@ -47,6 +52,8 @@ PARAMS = (
           positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
     Param("stats_file", "", "-", "real time: write the odometry receive times (JSON) here at shutdown ('' = off)"),
+    Param("max_path_poses", 20000, "poses", "refuse a /awoisv/path_input Path with more poses", positive, "> 0"),
+    *STAMP_PARAMS,
 )
 
 
@@ -67,7 +74,8 @@ class PathPreprocessorNode(Node):
         self._frenet_msg = None    # refilled each sample (conversions.frenet_msg)
         self.drops = DropCounter()
         self._last_drop = ""
-        self.watchdog = FreshnessWatchdog(("odom",), p["control_period"], p["watchdog_periods"])
+        self.watchdog = FreshnessWatchdog(("odom",), p["control_period"], p["watchdog_periods"],
+                                          window=stamp_window(p))
         self.diag = DiagnosticReporter(self, "reference", p["diagnostics_period"])
         self.path_pub = qos.publisher(self, qos.REFERENCE_PATH)
         self.horizon_pub = qos.publisher(self, qos.REFERENCE_HORIZON)
@@ -102,6 +110,12 @@ class PathPreprocessorNode(Node):
 
     def _on_path(self, msg: Path) -> None:
         try:
+            if msg.header.frame_id != self.p["frame_id"]:
+                raise ValueError(f"path_input: header.frame_id {msg.header.frame_id!r}, expected "
+                                 f"{self.p['frame_id']!r} (no transforms here)")
+            if len(msg.poses) > self.p["max_path_poses"]:
+                raise ValueError(f"path_input: {len(msg.poses)} poses, more than max_path_poses = "
+                                 f"{self.p['max_path_poses']}")
             xy = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses], dtype=float)
             if xy.shape[0] < 2 or not np.all(np.isfinite(xy)):
                 raise ValueError("path_input: need >= 2 finite poses")
@@ -123,6 +137,15 @@ class PathPreprocessorNode(Node):
         stamp_ns = cv.ns_from_stamp(msg.header.stamp)
         if self.path is None:
             self._drop("no path yet", "waiting for /awoisv/path_input")
+            return
+        now = self._now()
+        if self.last_stamp_ns * 1e-9 > now + self.watchdog.window.max_future:
+            self.get_logger().warning(f"node clock {now:.3f} s fell behind the last odometry stamp "
+                                      f"{self.last_stamp_ns * 1e-9:.3f} s (clock jumped back): forgotten")
+            self.last_stamp_ns = -1
+        refusal = self.watchdog.window.refusal(stamp_ns * 1e-9, now)
+        if refusal:
+            self._drop("odometry stamp refused", refusal)
             return
         try:
             if msg.header.frame_id != self.p["frame_id"]:
@@ -153,7 +176,7 @@ class PathPreprocessorNode(Node):
         self.horizon_pub.publish(self._horizon_msg)
         self._frenet_msg = cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r, reuse=self._frenet_msg)
         self.frenet_pub.publish(self._frenet_msg)
-        self.watchdog.feed("odom", stamp_ns * 1e-9)
+        self.watchdog.admit("odom", stamp_ns * 1e-9, now)
         t_run = (stamp_ns - self.t_first_ns) * 1e-9
         done = s >= self.stop_s or t_run >= self.max_time or (p["duration"] > 0 and t_run >= p["duration"])
         if done and not self.finished:
@@ -172,7 +195,8 @@ class PathPreprocessorNode(Node):
         counts = dict(stale_trips=self.watchdog.trips, dropped=self.drops.total,
                       odom_age_s=self.watchdog.age("odom", now))
         if stale:
-            self.diag.update(ERROR, "odometry stale", **counts)
+            cause = f" ({self._last_drop})" if self._last_drop else ""
+            self.diag.update(ERROR, f"odometry stale{cause}", **counts)
         elif self._last_drop:
             self.diag.update(WARN, f"dropped messages: {self._last_drop}", **counts)
         else:

@@ -3,7 +3,8 @@
 Wheel and drive commands come from CAN through msg_bridge.SteeringEcu (command_source 'can': bad
 counter/checksum frames are rejected and counted, a sender missing for `ecu_timeout_periods`
 periods puts the plant in the ECU safe state: wheels held, deceleration to standstill) or from
-/awoisv/wheel_cmd + /awoisv/speed_cmd (command_source 'topic', same timeout rule). Publishes
+/awoisv/wheel_cmd + /awoisv/speed_cmd (command_source 'topic', same timeout rule and ranges: a
+command out of range is rejected with an ERROR diagnostic and the ECU safe state). Publishes
 /odom (measured, with the configured noise), /awoisv/wheel_state and, in sim-time mode, /clock.
 
 time_mode 'sim': the plant is the time master and runs in lock-step: it publishes /clock and the
@@ -97,31 +98,57 @@ PARAMS = (
 )
 
 
-class TopicCommandLink:
-    """Commands from /awoisv/wheel_cmd and /awoisv/speed_cmd with the ECU's timeout rule."""
+_SPEED_SIGNAL = DB.get_message_by_name("DriveCmd").get_signal_by_name("SpeedRef")
+_ACCEL_SIGNAL = DB.get_message_by_name("DriveCmd").get_signal_by_name("AccelLimit")
 
-    def __init__(self, node, names, period: float, timeout_periods: int, safe_decel: float):
+
+class TopicCommandLink:
+    """Commands from /awoisv/wheel_cmd and /awoisv/speed_cmd with the ECU's timeout rule and its
+    ranges (the DBC's SpeedRef and AccelLimit ranges, wheel angles within the vehicle's steer_max):
+    a command out of range is rejected (counted, `rejection` says why) and puts the plant in the
+    ECU safe state (wheels held, deceleration at safe_decel) until a valid cycle follows it.
+    `now` is the time base of `command(t)`: the plant's simulated time or time.monotonic()."""
+
+    def __init__(self, node, names, period: float, timeout_periods: int, safe_decel: float, max_steer: float):
         self.names, self.timeout = names, period * timeout_periods
-        self.safe_decel = safe_decel
+        self.safe_decel, self.max_steer = safe_decel, max_steer
         self.angles = None
         self.speed = None
         self.t_wheels = self.t_speed = None
-        self.now = lambda: 0.0
+        self.now = time.monotonic
         self.cycle = threading.Event()
         self.cycle_at = 0.0   # time.monotonic() of the last complete cycle, s
         self.cycles = 0
         self.timeouts = 0
         self.rejected = 0
+        self.rejection = ""           # why the last command was rejected ('' once a valid cycle followed)
+        self._valid_since = set()     # kinds (wheels, speed) valid since the last rejection
         self.state = EcuState.WAITING
         qos.subscription(node, qos.WHEEL_CMD, self._on_wheels)
         qos.subscription(node, qos.SPEED_CMD, self._on_speed)
 
+    def _reject(self, reason: str) -> None:
+        self.rejected += 1
+        self.rejection = reason
+        self._valid_since.clear()
+
+    def _valid(self, kind: str) -> None:
+        self._valid_since.add(kind)
+        if self._valid_since >= {"wheels", "speed"}:
+            self.rejection = ""
+
     def _on_wheels(self, msg) -> None:
         try:
-            self.angles = cv.joint_positions(msg, self.names)[0]
-        except cv.MalformedMessage:
-            self.rejected += 1
+            angles = cv.joint_positions(msg, self.names)[0]
+        except cv.MalformedMessage as exc:
+            self._reject(str(exc))
             return
+        if float(np.max(np.abs(angles))) > self.max_steer + 1e-9:
+            self._reject(f"wheel_cmd: angle {float(np.max(np.abs(angles))):.4g} rad beyond steer_max "
+                         f"{self.max_steer:.4g} rad")
+            return
+        self.angles = angles
+        self._valid("wheels")
         self.t_wheels = self.now()
         self.cycles += 1
         self.cycle_at = time.monotonic()
@@ -129,15 +156,28 @@ class TopicCommandLink:
 
     def _on_speed(self, msg) -> None:
         try:
-            self.speed = cv.speed_from_msg(msg)
-        except cv.MalformedMessage:
-            self.rejected += 1
+            speed = cv.speed_from_msg(msg)
+        except cv.MalformedMessage as exc:
+            self._reject(str(exc))
             return
+        if not _SPEED_SIGNAL.minimum <= speed.speed <= _SPEED_SIGNAL.maximum:
+            self._reject(f"speed_cmd: speed {speed.speed:.4g} m/s outside [{_SPEED_SIGNAL.minimum:g}, "
+                         f"{_SPEED_SIGNAL.maximum:g}] m/s")
+            return
+        if speed.accel_limit > _ACCEL_SIGNAL.maximum:
+            self._reject(f"speed_cmd: acceleration limit {speed.accel_limit:.4g} m/s^2 above "
+                         f"{_ACCEL_SIGNAL.maximum:g} m/s^2")
+            return
+        self.speed = speed
+        self._valid("speed")
         self.t_speed = self.now()
 
     def command(self, t: float) -> EcuCommand:
         fresh = (self.t_wheels is not None and self.t_speed is not None
                  and t - self.t_wheels <= self.timeout + 1e-9 and t - self.t_speed <= self.timeout + 1e-9)
+        if self.rejection:
+            self.state = EcuState.SAFE_STOP
+            return EcuCommand(self.angles, 0.0, self.safe_decel, True)
         if fresh:
             self.state = EcuState.SAFE_STOP if self.speed.safe_stop else EcuState.OK
         elif self.state in (EcuState.OK, EcuState.SAFE_STOP):
@@ -243,7 +283,7 @@ class PlantSimulatorNode(Node):
             self.link = CanCommandLink(self.bus, ecu)
         else:
             self.link = TopicCommandLink(self, self.names, p["control_period"], p["ecu_timeout_periods"],
-                                         p["ecu_safe_deceleration"])
+                                         p["ecu_safe_deceleration"], self.vehicle.steer_max)
         if self.sim:
             self.link.now = lambda: self.t_ns * 1e-9
         self.odom_pub = qos.publisher(self, qos.ODOM)
@@ -415,8 +455,11 @@ class PlantSimulatorNode(Node):
     def _report(self) -> None:
         values = self.stats()
         state = values.get("ecu_state")
+        rejection = getattr(self.link, "rejection", "")
         if self.failure:
             self.diag.update(ERROR, f"plant stopped: {self.failure}", **values)
+        elif rejection:
+            self.diag.update(ERROR, f"command rejected: {rejection}; safe state", **values)
         elif state == EcuState.TIMEOUT_SAFE_STOP.name:
             self.diag.update(ERROR, "command timeout: safe state (wheels held, decelerating)", **values)
         elif state == EcuState.SAFE_STOP.name:

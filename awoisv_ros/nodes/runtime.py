@@ -3,21 +3,27 @@
 Composed nodes hand their topics to each other in-process (intra_process.py); every message is
 still published on DDS for the other processes.
 
-SIGINT and SIGTERM are handled by rclpy (its handlers shut the context down and the spin loop
-ends); every node's `close()` then releases its resources (CAN bus, bag, simulation thread)
-before the node is destroyed, so a stopped process leaves no half-written bag and no open socket.
-A bad parameter or configuration ends the process with exit code 2 and a message naming it.
+SIGINT and SIGTERM at any moment (start-up, spin, shut-down) only set a stop request
+(`StopRequest`, installed before rclpy is initialised; rclpy's own handlers are off): nodes are
+never created on a context a signal has already invalidated. A request during start-up lets the
+node being created finish and skips the rest; the spin loop ends within one 0.1 s slice. Every
+created node's `close()` then releases its resources (CAN bus, bag, simulation thread) before the
+node is destroyed, so a stopped process exits 0, with no traceback, no half-written bag and no
+open socket. A bad parameter or configuration ends the process with exit code 2 and a message
+naming it.
 """
 from __future__ import annotations
 
 import gc
 import importlib
 import os
+import signal
 import sys
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 from . import intra_process, qos
 
@@ -51,21 +57,46 @@ def node_class(name: str):
     return getattr(importlib.import_module(module), cls)
 
 
+class StopRequest:
+    """SIGINT/SIGTERM handler that only records the signal (safe at any point of start-up)."""
+
+    def __init__(self):
+        self.signum = 0
+
+    def __call__(self, signum, frame) -> None:
+        self.signum = signum
+
+    def __bool__(self) -> bool:
+        return bool(self.signum)
+
+    def install(self) -> None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, self)
+
+
 def spin(names, args=None) -> int:
-    """Create the named nodes in one process, spin them on one executor until shutdown."""
-    rclpy.init(args=args)
-    intra_process.configure(names, qos.TOPICS.values())
+    """Create the named nodes in one process, spin them on one executor until SIGINT/SIGTERM."""
+    from . import early_stop   # a signal that arrived while the node's modules were imported
+    stop = StopRequest()
+    stop.install()
+    stop.signum = stop.signum or early_stop.signum
+    if stop:
+        return 0
     nodes = []
     code = 0
     try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        intra_process.configure(names, qos.TOPICS.values())
         for name in names:
+            if stop:
+                break
             nodes.append(node_class(name)())
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
         gc.collect()
         gc.freeze()  # start-up objects out of the collector's way: shorter GC pauses in the 50 Hz loop
-        while rclpy.ok():  # spin_once slices let Python run the SIGINT/SIGTERM handlers
+        while not stop and rclpy.ok():  # spin_once slices let Python run the signal handler
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -6,11 +6,38 @@ node whose own clock or executor lags (in sim time the /clock subscription may s
 start late) cannot mistake its delay for missing data. Inputs that never arrived are stale from
 the moment the watchdog is armed (by the first sample of any input, so start-up is not reported
 as a fault).
+
+Stamps are bounded against the node clock (`StampWindow`): a sample stamped more than
+`max_future` s ahead of the clock or more than `max_age` s behind it is refused and never fed,
+so one bad stamp cannot hold an input fresh (a negative age) or block the samples after it. A
+last stamp that the clock has fallen behind by more than `max_future` (the clock jumped back)
+counts as stale too.
 """
 from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class StampWindow:
+    """Accepted header stamps: now - max_age <= stamp <= now + max_future (s, node clock)."""
+
+    max_future: float = 0.5
+    max_age: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not (self.max_future >= 0 and self.max_age > 0):   # also refuses NaN
+            raise ValueError(f"stamp window: max_future >= 0 s and max_age > 0 s needed, got "
+                             f"{self.max_future}, {self.max_age}")
+
+    def refusal(self, stamp: float, now: float) -> str:
+        """'' when `stamp` (s) is acceptable at node time `now` (s), else why not."""
+        if not stamp == stamp or stamp > now + self.max_future:
+            return f"stamp {stamp:.3f} s is {stamp - now:.3f} s ahead of the node clock (limit {self.max_future} s)"
+        if stamp < now - self.max_age:
+            return f"stamp {stamp:.3f} s is {now - stamp:.3f} s old (limit {self.max_age} s)"
+        return ""
 
 
 @dataclass
@@ -24,6 +51,8 @@ class FreshnessWatchdog:
     trips: int = 0
     recoveries: int = 0
     armed_at: float | None = None
+    window: StampWindow = field(default_factory=StampWindow)
+    refused: int = 0
     _stale: bool = False
 
     def __post_init__(self) -> None:
@@ -46,6 +75,18 @@ class FreshnessWatchdog:
         self.last[name] = max(stamp, self.last.get(name, stamp))
         self.arm(stamp)
 
+    def admit(self, name: str, stamp: float, now: float) -> str:
+        """Feed a sample stamped `stamp` (s) received at node time `now` (s) if its stamp lies in
+        the window; returns '' when fed, else the reason it was refused (counted in `refused`)."""
+        reason = self.window.refusal(stamp, now)
+        if reason:
+            self.refused += 1
+            return reason
+        if self.last.get(name, stamp) > now + self.window.max_future:
+            del self.last[name]   # the clock jumped back: forget the stamp it left behind
+        self.feed(name, stamp)
+        return ""
+
     def age(self, name: str, t: float) -> float:
         """Age in s of the last sample (since arming when none arrived); inf before arming."""
         ref = self.last.get(name, self.armed_at)
@@ -55,7 +96,8 @@ class FreshnessWatchdog:
         """Stale inputs at time t (empty before arming); updates trip/recovery counts."""
         if self.armed_at is None:
             return []
-        stale = [n for n in self.names if self.age(n, t) > self.timeout + 1e-9]
+        stale = [n for n in self.names
+                 if not -self.window.max_future - 1e-9 <= self.age(n, t) <= self.timeout + 1e-9]
         if stale and not self._stale:
             self.trips += 1
         elif not stale and self._stale:

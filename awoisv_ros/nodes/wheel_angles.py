@@ -3,7 +3,9 @@
 position = commanded angle (rad), velocity = its rate over the last step (rad/s). The angles come
 from the ICR geometry (awoisv_ros.kinematics.wheel_angles), are clipped to +-angle_limit and
 rate-limited to steer_rate_max against the previous command (elapsed time from the stamps), and
-held while the vehicle stands still with no motion demanded (no steering in place).
+held while the vehicle stands still with no motion demanded (no steering in place). A steer_cmd
+stamped outside [now - max_stamp_age, now + max_stamp_future] of the node clock is refused (WARN,
+counted, nothing published for it), so it can neither hold the watchdog fresh nor steer.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
-from .params import Param, config_path, declare, non_negative, positive
+from .params import STAMP_PARAMS, Param, config_path, declare, non_negative, positive, stamp_window
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
@@ -33,6 +35,7 @@ PARAMS = (
           positive, "> 0"),
     Param("watchdog_periods", 3, "periods", "steer_cmd older than this -> ERROR diagnostic", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+    *STAMP_PARAMS,
 )
 
 
@@ -53,7 +56,8 @@ class WheelAnglesNode(Node):
         self.clipped = self.rate_limited = self.held = 0
         self.drops = DropCounter()
         self._last_drop = ""
-        self.watchdog = FreshnessWatchdog(("steer_cmd",), p["control_period"], p["watchdog_periods"])
+        self.watchdog = FreshnessWatchdog(("steer_cmd",), p["control_period"], p["watchdog_periods"],
+                                          window=stamp_window(p))
         self.diag = DiagnosticReporter(self, "wheel angles", p["diagnostics_period"])
         self.pub = qos.publisher(self, qos.WHEEL_CMD)
         qos.subscription(self, qos.STEER_CMD, self._on_steer)
@@ -125,14 +129,18 @@ class WheelAnglesNode(Node):
         except cv.MalformedMessage as exc:
             self._drop("malformed steer_cmd", str(exc))
             return
-        angles, rates = self.command(theta_r, beta_r, cv.ns_from_stamp(msg.header.stamp))
+        stamp_ns = cv.ns_from_stamp(msg.header.stamp)
+        refusal = self.watchdog.admit("steer_cmd", stamp_ns * 1e-9, self.get_clock().now().nanoseconds * 1e-9)
+        if refusal:
+            self._drop("steer_cmd stamp refused", refusal)
+            return
+        angles, rates = self.command(theta_r, beta_r, stamp_ns)
         self.pub.publish(cv.joint_state_msg(msg.header.stamp, self.names, angles, rates))
-        self.watchdog.feed("steer_cmd", cv.ns_from_stamp(msg.header.stamp) * 1e-9)
 
     def _check_watchdog(self) -> None:
         stale = self.watchdog.check(self.get_clock().now().nanoseconds * 1e-9)
         counts = dict(clipped=self.clipped, rate_limited=self.rate_limited, held_at_standstill=self.held,
-                      dropped=self.drops.total, stale_trips=self.watchdog.trips)
+                      dropped=self.drops.total, stale_trips=self.watchdog.trips, stamps_refused=self.watchdog.refused)
         if stale:
             self.diag.update(ERROR, "steer_cmd stale", **counts)
         elif self._last_drop:
