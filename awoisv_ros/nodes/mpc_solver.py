@@ -160,7 +160,10 @@ class MpcSolverNode(Node):
         stamp_ns, stamp, state = self.frenet
         if self.horizon[0] != stamp_ns or stamp_ns == self.last_solved_ns:
             return
-        if self.safe_stopping or self._now() - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
+        if self.safe_stopping:   # the watchdog's safe stop holds until its next fresh check
+            self.stale_refused += 1
+            return
+        if self._now() - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
             self.stale_refused += 1   # the watchdog's timer sends the safe stop, once per period
             self._last_drop = "stale input: pair not stepped on"
             return

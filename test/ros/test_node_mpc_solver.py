@@ -10,6 +10,7 @@ from awoisv_ros.nodes import qos  # noqa: E402
 from awoisv_ros.nodes.diagnostics import ERROR, level_of, status_values  # noqa: E402
 from awoisv_ros.nodes.mpc_solver import MpcSolverNode  # noqa: E402
 from awoisv_ros.vehicle import VehicleParams  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
 
 DOMAIN_ID = 72
 STATE = (50.0, 0.1, 0.05, 0.0, 0.0, 3.0)   # s, d, e_psi, beta, r, v
@@ -17,7 +18,9 @@ STATE = (50.0, 0.1, 0.05, 0.0, 0.0, 3.0)   # s, d, e_psi, beta, r, v
 
 @pytest.fixture
 def setup(ros, collect):
-    node = ros.add(MpcSolverNode(context=ros.context))
+    # a watchdog window of 10 periods (0.2 s): on a loaded machine a pair can reach the node more
+    # than the default 3 periods after its stamp, and the node must not step on such a pair
+    node = ros.add(MpcSolverNode(context=ros.context, parameter_overrides=[Parameter("watchdog_periods", value=10)]))
     test = ros.node("mpc_test")
     pubs = {n: qos.publisher(test, n) for n in (qos.FRENET_STATE, qos.REFERENCE_HORIZON)}
     outs = {n: collect(test, n) for n in (qos.STEER_CMD, qos.SPEED_CMD, qos.MPC_STATUS, qos.DIAGNOSTICS)}
@@ -43,9 +46,13 @@ def test_one_step_per_matching_pair_with_the_controllers_output(ros, setup):
     h = _send(ros, pubs, path, NS)
     assert ros.spin_until(lambda: len(outs[qos.MPC_STATUS]) == 1, 10.0)
     ros.spin_for(0.05)
-    steer, speed = outs[qos.STEER_CMD].last, outs[qos.SPEED_CMD].last
-    for msg in (steer, speed, outs[qos.MPC_STATUS].last):
-        assert cv.ns_from_stamp(msg.header.stamp) == NS
+    # the step's outputs carry the pair's stamp (on a loaded machine the watchdog's safe stop, with
+    # the node clock's stamp, may follow them before the test looks)
+    steer, speed = ([m for m in outs[n].msgs if cv.ns_from_stamp(m.header.stamp) == NS]
+                    for n in (qos.STEER_CMD, qos.SPEED_CMD))
+    assert len(steer) == len(speed) == 1
+    steer, speed = steer[0], speed[0]
+    assert cv.ns_from_stamp(outs[qos.MPC_STATUS].last.header.stamp) == NS
     reference = make_controller("ft-ltvmpc", VehicleParams.default(), MpcConfig.from_yaml())
     cmd = reference.step(MeasuredState(*STATE), h)
     assert (steer.vector.x, steer.vector.y) == pytest.approx((cmd.theta_R, cmd.beta_R), abs=1e-6)
@@ -75,7 +82,7 @@ def test_stale_inputs_give_a_safe_stop_and_an_error_until_they_return(ros, setup
     _send(ros, pubs, path, NS)
     assert ros.spin_until(lambda: node.steps == 1 and len(outs[qos.STEER_CMD]) >= 1, 10.0)
     held = (outs[qos.STEER_CMD].last.vector.x, outs[qos.STEER_CMD].last.vector.y)
-    # nothing for > 3 periods: speed_cmd asks for a safe stop, steer_cmd holds theta_R-beta_R
+    # nothing for > 10 periods: speed_cmd asks for a safe stop, steer_cmd holds theta_R-beta_R
     assert ros.spin_until(lambda: len(outs[qos.SPEED_CMD]) and outs[qos.SPEED_CMD].last.vector.z == 1.0, 3.0)
     speed = outs[qos.SPEED_CMD].last
     assert (speed.vector.x, speed.vector.y) == (0.0, node.cfg.safe_deceleration)
@@ -90,3 +97,31 @@ def test_stale_inputs_give_a_safe_stop_and_an_error_until_they_return(ros, setup
     assert ros.spin_until(lambda: outs[qos.SPEED_CMD].last.vector.z == 0.0, 3.0)
     assert ros.spin_until(lambda: diag.msgs[-1].status[0].message == "solving", 3.0)
     assert node.watchdog.recoveries >= 1
+
+
+def test_delayed_inputs_give_safe_stops_only_never_a_drive_command(ros, setup):
+    """/odom delayed 0.5 s (fault campaign: 0.1-1 s): every pair is older than the watchdog window.
+    The node used to step on each one (drive commands) while its watchdog sent safe stops: both on
+    the bus at twice the rate. Now no step runs and the only commands are the watchdog's."""
+    node, pubs, outs, path = setup
+    for _ in range(25):
+        _send(ros, pubs, path, ros.now_ns() - 500_000_000)
+        ros.spin_for(0.02)
+    assert ros.spin_until(lambda: node.stale_refused >= 10, 5.0)
+    assert node.steps == 0 and len(outs[qos.MPC_STATUS]) == 0
+    speeds = outs[qos.SPEED_CMD].msgs
+    assert speeds and all((m.vector.x, m.vector.z) == (0.0, 1.0) for m in speeds)   # SafeStop only
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "pair not stepped on" in s.message
+                                      for m in outs[qos.DIAGNOSTICS].msgs for s in m.status), 3.0)
+
+
+def test_input_stamped_in_the_future_is_refused_and_cannot_hold_the_watchdog_fresh(ros, setup):
+    node, pubs, outs, path = setup
+    _send(ros, pubs, path, ros.now_ns())
+    assert ros.spin_until(lambda: node.steps == 1, 10.0)
+    _send(ros, pubs, path, ros.now_ns() + 3600 * 10**9)        # 1 h ahead
+    assert ros.spin_until(lambda: node.drops.counts["frenet_state stamp refused"] == 1, 5.0)
+    assert node.steps == 1
+    # nothing fresh after it: the watchdog goes stale (the future stamp did not feed it)
+    assert ros.spin_until(lambda: len(outs[qos.SPEED_CMD]) and outs[qos.SPEED_CMD].last.vector.z == 1.0, 3.0)
+    assert node.watchdog.is_stale

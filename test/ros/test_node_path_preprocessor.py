@@ -1,5 +1,6 @@
 """path_preprocessor node (rclpy, one process): latched path, Frenet state and horizon per odometry,
-bad odometry dropped, 'finished' report, path from a nav_msgs/Path topic."""
+bad odometry dropped, 'finished' report, path from a nav_msgs/Path topic; stamps bounded against
+the node clock, bounded and frame-checked topic paths (issue 11 items 1 and 14)."""
 import math
 
 import numpy as np
@@ -18,9 +19,12 @@ from awoisv_ros.nodes.path_preprocessor import PathPreprocessorNode  # noqa: E40
 
 DOMAIN_ID = 73
 NS = 1_000_000_000
+# the tests of the per-sample logic use small stamps (s since 1970): a stamp window that takes them
+ANY_STAMP = {"max_stamp_future": 1e10, "max_stamp_age": 1e10}
 
 
 def _setup(ros, collect, **params):
+    params = {**ANY_STAMP, **params}
     node = ros.add(PathPreprocessorNode(context=ros.context, parameter_overrides=[
         Parameter(k, value=v) for k, v in params.items()]))
     test = ros.node("pp_test")
@@ -112,3 +116,54 @@ def test_path_from_the_topic(ros, collect):
     s, d, e_psi, *_ = cv.frenet_from_msg(outs[qos.FRENET_STATE].last)
     assert (s, d, e_psi) == pytest.approx((5.0, 0.5, 0.0), abs=1e-6)
     assert cv.horizon_from_msg(outs[qos.REFERENCE_HORIZON].last).v_cmd[0] == pytest.approx(1.5)
+
+
+def test_odometry_stamped_an_hour_ahead_is_refused_and_does_not_block_the_samples_after_it(ros, collect, diags):
+    """The fault campaign's case: one /odom stamped 1 h in the future used to be taken, every later
+    sample was dropped as not newer, and its t finished the scenario at once."""
+    node, test, odom, outs = _setup(ros, collect, max_stamp_future=0.5, max_stamp_age=2.0)
+    t0 = ros.now_ns()
+    _odom(odom, t0, 1.0, 0.0, 0.0, ros=ros)
+    _odom(odom, t0 + 3600 * NS, 1.1, 0.0, 0.0, ros=ros)         # 1 h ahead: refused
+    _odom(odom, t0 - 10 * NS, 1.1, 0.0, 0.0, ros=ros)           # 10 s old: refused
+    assert ros.spin_until(lambda: node.drops.counts["odometry stamp refused"] == 2, 5.0)
+    for k in range(1, 4):                                       # sane samples go on being taken
+        _odom(odom, ros.now_ns(), 1.0 + 0.1 * k, 0.0, 0.0, ros=ros)
+    assert ros.spin_until(lambda: len(outs[qos.FRENET_STATE]) == 4, 5.0)
+    stamps = [cv.ns_from_stamp(m.header.stamp) for m in outs[qos.FRENET_STATE].msgs]
+    assert stamps[0] == t0 and all(t < t0 + 3600 * NS for t in stamps)
+    assert not node.finished and node.watchdog.age("odom", node._now()) >= 0.0
+    assert ros.spin_until(lambda: any("odometry stamp refused" in s.message
+                                      for s in diags(outs[qos.DIAGNOSTICS], "path_preprocessor")), 5.0)
+
+
+def test_odometry_is_taken_again_after_the_clock_jumped_back(ros, collect):
+    node, test, odom, outs = _setup(ros, collect, max_stamp_future=0.5, max_stamp_age=2.0)
+    node.last_stamp_ns = ros.now_ns() + 60 * NS    # left by a clock that has since jumped back 60 s
+    _odom(odom, ros.now_ns(), 1.0, 0.0, 0.0, ros=ros)
+    assert ros.spin_until(lambda: len(outs[qos.FRENET_STATE]) == 1, 5.0)
+
+
+def _path_msg(n: int, frame: str = "odom") -> Path:
+    msg = Path()
+    msg.header.frame_id = frame
+    for x in np.linspace(0.0, 20.0, n):
+        pose = PoseStamped()
+        pose.pose.position.x, pose.pose.position.y = float(x), 2.0
+        msg.poses.append(pose)
+    return msg
+
+
+def test_topic_path_in_another_frame_or_too_long_is_refused_with_a_diagnostic(ros, collect, diags):
+    node, test, odom, outs = _setup(ros, collect, path_source="topic", max_path_poses=100)
+    path_pub = qos.publisher(test, qos.PATH_INPUT)
+    ros.wait_matched(path_pub)
+    path_pub.publish(_path_msg(21, frame="map"))
+    assert ros.spin_until(lambda: node.drops.counts["bad path"] == 1, 5.0)
+    path_pub.publish(_path_msg(101))
+    assert ros.spin_until(lambda: node.drops.counts["bad path"] == 2, 5.0)
+    assert node.path is None
+    assert ros.spin_until(lambda: any("bad path" in s.message for s in diags(outs[qos.DIAGNOSTICS],
+                                                                               "path_preprocessor")), 5.0)
+    path_pub.publish(_path_msg(100))
+    assert ros.spin_until(lambda: node.path is not None, 5.0)
