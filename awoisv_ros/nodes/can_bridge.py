@@ -3,7 +3,8 @@
 Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd) with the
 latest speed command; a speed command older than the watchdog window, or no wheel command for
 `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
-diagnostic) until commands return. ECU heartbeats (EcuStatus) read back from the bus are
+diagnostic) until commands return; a wheel command that arrives stale while it does so is not
+sent (the stale safe stop stays one cycle per period, not interleaved with drive cycles). ECU heartbeats (EcuStatus) read back from the bus are
 reported on /diagnostics. In real-time mode the bridge records the latency from the command's
 stamp (the odometry stamp it was computed from) to the end of the DriveCmd send.
 """
@@ -104,9 +105,8 @@ class CanBridgeNode(Node):
             self._drop("malformed wheel_cmd", str(exc))
             return
         stamp_ns = cv.ns_from_stamp(msg.header.stamp)
-        if self._now() - stamp_ns * 1e-9 > self.watchdog.timeout or self.watchdog.is_stale:
-            self._last_drop = "wheel_cmd stale: not sent"   # the tick sends SafeStopReq, once per period
-            self.watchdog.feed("wheel_cmd", stamp_ns * 1e-9)
+        if self.watchdog.is_stale and self._now() - stamp_ns * 1e-9 > self.watchdog.timeout:
+            self.watchdog.feed("wheel_cmd", stamp_ns * 1e-9)   # stale too: the tick's SafeStopReq stays
             return
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
             cmd = self.speed[1]

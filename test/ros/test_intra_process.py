@@ -52,9 +52,8 @@ def test_composed_bridge_gets_each_wheel_command_once_and_dds_still_carries_it(r
     ros.wait_matched(steer)
     ros.wait_matched(speed)
     ros.wait_matched(wheels.pub, 2)              # the DDS collector + the in-process bridge
-    start = ros.now_ns()
     for k in range(5):
-        stamp = cv.stamp_from_ns(start + k * 20_000_000)
+        stamp = cv.stamp_from_ns(ros.now_ns())   # fresh: the bridge sends no cycle for a stale command
         speed.publish(cv.vector3_msg(stamp, 2.0, 1.0, 0.0))
         ros.spin_for(0.02)
         n = commanded(bridge)

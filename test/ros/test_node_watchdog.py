@@ -1,7 +1,7 @@
 """Freshness watchdog and drop counter (ROS-free logic used by every node)."""
 import pytest
 
-from awoisv_ros.nodes.watchdog import DropCounter, FreshnessWatchdog
+from awoisv_ros.nodes.watchdog import DropCounter, FreshnessWatchdog, StampWindow
 
 
 def test_not_stale_before_armed_then_stale_after_three_periods():
@@ -53,3 +53,32 @@ def test_drop_counter_throttles_warnings():
     assert [i + 1 for i, f in enumerate(flags) if f] == [1, 10, 20]
     drops.drop("layout")
     assert drops.total == 26 and drops.counts["layout"] == 1
+
+
+def test_stamps_outside_the_window_are_refused_and_never_fed():
+    """One sample stamped 1 h ahead used to be kept as the newest: the age went negative and the
+    input never went stale (issue 11 item 1)."""
+    wd = FreshnessWatchdog(("odom",), period=0.02, periods=3, window=StampWindow(max_future=0.5, max_age=2.0))
+    assert wd.admit("odom", 10.0, 10.0) == ""
+    assert "ahead of the node clock" in wd.admit("odom", 10.0 + 3600.0, 10.01)
+    assert "old" in wd.admit("odom", 5.0, 10.01)
+    assert "ahead" in wd.admit("odom", float("nan"), 10.01)
+    assert wd.refused == 3 and wd.last["odom"] == 10.0
+    assert wd.check(10.1) == ["odom"]                       # goes stale as if nothing came
+    assert wd.admit("odom", 10.1, 10.1) == "" and wd.check(10.1) == []   # recovers with sane stamps
+
+
+def test_a_clock_that_jumps_back_makes_the_input_stale_then_recovers():
+    wd = FreshnessWatchdog(("odom",), period=0.02, periods=3, window=StampWindow(max_future=0.5, max_age=2.0))
+    wd.admit("odom", 100.0, 100.0)
+    assert wd.check(100.0) == []
+    assert wd.check(40.0) == ["odom"]                       # clock 60 s behind the last stamp: stale
+    assert wd.admit("odom", 40.0, 40.0) == ""               # the stale stamp is forgotten, not kept
+    assert wd.last["odom"] == 40.0 and wd.check(40.01) == []
+
+
+def test_stamp_window_rejects_bad_limits():
+    with pytest.raises(ValueError):
+        StampWindow(max_future=-1.0, max_age=1.0)
+    with pytest.raises(ValueError):
+        StampWindow(max_future=0.5, max_age=float("nan"))
