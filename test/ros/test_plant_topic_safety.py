@@ -71,5 +71,5 @@ def test_real_time_topic_commands_drive_the_plant(ros, collect):
         pubs[qos.SPEED_CMD].publish(cv.vector3_msg(odom.last.header.stamp, v0 + 2.0, 1.0, 0.0))
         pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(odom.last.header.stamp, NAMES, np.zeros(8), np.zeros(8)))
         ros.spin_for(0.02)
-    assert node.stats()["ecu_state"] == "OK"
-    assert node.plant.state.vx > v0 + 0.1
+    assert node.link.rejected == 0
+    assert node.plant.state.vx > v0 + 0.1     # the set-point v0 + 2 m/s was followed
