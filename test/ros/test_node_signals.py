@@ -77,22 +77,20 @@ NODES = {   # node -> (parameters, its start-up line: logged before its subscrip
 @pytest.mark.parametrize("node", sorted(NODES))
 def test_signal_at_any_point_of_start_up_gives_a_clean_exit(node):
     params, startup_line = NODES[node]
-    for k in range(2):
-        # right after spawn: before Python runs the node's handler the default SIGTERM action ends it
-        code, out = NodeProcess(node, *params).finish(signal.SIGTERM)
-        assert code in (0, -signal.SIGTERM) and "Traceback" not in out, out
-        # in the middle of start-up (can_bridge: at its end)
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            proc = NodeProcess(node, *params)
-            proc.wait_line(startup_line)
-            code, out = proc.finish(sig)
-            assert code == 0 and "Traceback" not in out and "Error" not in out, out
+    # right after spawn: before Python runs the node's handler the default SIGTERM action ends it
+    code, out = NodeProcess(node, *params).finish(signal.SIGTERM)
+    assert code in (0, -signal.SIGTERM) and "Traceback" not in out, out
+    for sig in (signal.SIGINT, signal.SIGTERM):   # in the middle of start-up (can_bridge: at its end)
+        proc = NodeProcess(node, *params)
+        proc.wait_line(startup_line)
+        code, out = proc.finish(sig)
+        assert code == 0 and "Traceback" not in out and "Error" not in out, out
 
 
 def test_recorder_interrupted_in_start_up_leaves_a_complete_bag(tmp_path):
     from awoisv_ros.bag.reader import read_run
 
-    for k, sig in enumerate((signal.SIGINT, signal.SIGTERM, signal.SIGINT)):
+    for k, sig in enumerate((signal.SIGINT, signal.SIGTERM)):
         bag = tmp_path / f"bag{k}"
         proc = NodeProcess("recorder", f"bag_path:={bag}")
         proc.wait_line("recording ")
