@@ -390,6 +390,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                 sim_time = monitor.sim_time
             if cpu_start is None and monitor.odom_seen:
                 cpu_start = procs.cpu_seconds()
+                log("awoisv-hil: running (first plant state received)")
             if opts.kill and not killed and sim_time >= opts.kill[1]:
                 target = next(name for name, nodes in groups if opts.kill[0] in nodes)
                 log(f"awoisv-hil: killing {target} at t = {sim_time:.2f} s (requested)")

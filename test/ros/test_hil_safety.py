@@ -1,0 +1,185 @@
+"""HIL runner under faults (issue 11 items 1, 10, 11): a bogus 'finished' fails the run, one
+odometry sample stamped 1 h ahead does not end the run early, a SIGKILLed run's shared-memory files
+are removed at the next start (never a live process's), the summary is written as the run goes,
+SIGTERM during start-up stops the run cleanly and fails it. Skipped unless AWOISV_PRIVATE_NETNS=1."""
+import json
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(os.environ.get("AWOISV_PRIVATE_NETNS") != "1",
+                                reason="multi-process ROS test: needs a private network namespace")
+
+pytest.importorskip("rclpy")
+
+from awoisv_ros.hil.processes import RUN_REGISTRY, SHM_DIR, _mapped_shm, clean_dead_runs  # noqa: E402
+from awoisv_ros.hil.runner import HilOptions, finish_failure, run_hil  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+LINE_TIMEOUT = 120.0   # s, only a bound for a broken run: the tests wait on output lines
+
+
+def test_finish_report_is_checked_against_the_scenario_end_and_the_runners_clock():
+    assert finish_failure({"s": "100.0", "t": "20.0"}, stop_s=100.0, end_t=84.0, run_time=20.1) == ""
+    assert finish_failure({"s": "3.0", "t": "84.0"}, stop_s=100.0, end_t=84.0, run_time=84.0) == ""
+    # the fault campaign's run: 'finished' after 5 s, t from a stamp 1 h ahead
+    assert "run's clock is at 5.00 s" in finish_failure({"s": "12.0", "t": "3605.0"}, 100.0, 84.0, 5.0)
+    assert "before the scenario's end" in finish_failure({"s": "12.0", "t": "5.0"}, 100.0, 84.0, 5.0)
+    assert finish_failure({}, 100.0, 84.0, 5.0)
+
+
+def _bad_odometry_once(domain: int, started: threading.Event, done: list):
+    """Publish one /odom stamped 1 h after the first state of the run (in its own rclpy context)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+
+    from awoisv_ros.nodes import conversions as cv
+    from awoisv_ros.nodes import qos
+
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, domain_id=domain, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        node = rclpy.create_node("bad_odom", context=context)
+        first = []
+        node.create_subscription(qos.TOPICS[qos.ODOM].msg_class, qos.ODOM, first.append, qos.HIGH_RATE)
+        pub = qos.publisher(node, qos.ODOM)
+        started.set()
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + LINE_TIMEOUT
+        while len(first) < 50 and time.monotonic() < deadline:   # 1 s into the run
+            executor.spin_once(timeout_sec=0.1)
+        if first:
+            msg = first[-1]
+            stamp = cv.ns_from_stamp(msg.header.stamp) + 3600 * 10**9
+            msg.header.stamp = cv.stamp_from_ns(stamp)
+            pub.publish(msg)
+            done.append(stamp)
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+def test_one_odometry_sample_an_hour_ahead_does_not_end_the_run(tmp_path):
+    """Used to: every later sample dropped, all nodes OK, CAN silent, 'finished' exit 0 after 5 s."""
+    domain, started, done = 94, threading.Event(), []
+    thread = threading.Thread(target=_bad_odometry_once, args=(domain, started, done), daemon=True)
+    thread.start()
+    assert started.wait(LINE_TIMEOUT)
+    result = run_hil(HilOptions(scenario="case3", duration=4.0, out=str(tmp_path), domain_id=domain,
+                                can="inprocess", report=False), log=lambda *a: None)
+    thread.join(LINE_TIMEOUT)
+    assert done, "the bad sample was not published"
+    assert result.ok and result.finished and result.failure == "", (result.failure, result.errors)
+    assert result.sim_time_s >= 4.0 and result.plant["missed_periods"] == 0
+    log = (Path(result.run_dir) / "logs" / "path_preprocessor.log").read_text()
+    assert "odometry stamp refused" in log
+    summary = json.loads((Path(result.run_dir) / "hil_summary.json").read_text())
+    assert summary["status"] == "finished"
+
+
+class Runner:
+    """awoisv-hil in its own process; `wait_line(text)` blocks until a line contains text."""
+
+    def __init__(self, out: Path, domain: int, *extra: str):
+        argv = [sys.executable, "-m", "awoisv_ros.hil.runner", "--can", "inprocess", "--no-report",
+                "--out", str(out), "--domain-id", str(domain), *extra]
+        self.popen = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=ROOT, text=True)
+        self.lines, self._queue = [], queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.popen.stdout:
+            self._queue.put(line)
+        self._queue.put(None)
+
+    def wait_line(self, text: str) -> str:
+        deadline = time.monotonic() + LINE_TIMEOUT
+        while time.monotonic() < deadline:
+            try:
+                line = self._queue.get(timeout=1.0)
+            except queue.Empty:
+                continue
+            assert line is not None, f"runner ended before {text!r}: {''.join(self.lines)}"
+            self.lines.append(line)
+            if text in line:
+                return line
+        raise AssertionError(f"no line with {text!r}: {''.join(self.lines)}")
+
+    def rest(self) -> str:
+        code = self.popen.wait(timeout=LINE_TIMEOUT)
+        while (line := self._queue.get(timeout=LINE_TIMEOUT)) is not None:
+            self.lines.append(line)
+        return code, "".join(self.lines)
+
+
+def _run_dir(runner: Runner) -> Path:
+    line = next(l for l in runner.lines if "run dir" in l)
+    return Path(line.rsplit("run dir ", 1)[1].strip())
+
+
+def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(tmp_path):
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import String
+
+    # a live DDS participant of someone else on this machine: its files must survive the clean-up
+    context = rclpy.Context()
+    rclpy.init(args=[], context=context, domain_id=95, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        bystander = rclpy.create_node("bystander", context=context)
+        bystander.create_publisher(String, "/x", 1)
+        live_files = {n for n in _mapped_shm(os.getpid()) if "fastrtps" in n}
+        runner = Runner(tmp_path, 96, "--duration", "60")
+        runner.wait_line("running (first plant state received)")
+        run_dir = _run_dir(runner)
+        summary = json.loads((run_dir / "hil_summary.json").read_text())
+        assert summary["status"] == "running" and summary["pid"] == runner.popen.pid
+        record = json.loads((RUN_REGISTRY / f"{runner.popen.pid}.json").read_text())
+        for pid, _ in record["pids"]:   # SIGKILL every process of the run, the nodes first
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        runner.popen.kill()
+        runner.rest()
+        for pid, _ in record["pids"]:
+            while Path(f"/proc/{pid}").exists() and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z":
+                time.sleep(0.05)   # bounded by the kernel reaping a SIGKILLed process
+        record = json.loads((RUN_REGISTRY / f"{runner.popen.pid}.json").read_text())
+        left = [n for n in record["shm"] if (SHM_DIR / n).exists()]
+        assert left, "the killed run left no shared-memory files: nothing to test"
+        removed = clean_dead_runs()
+        assert set(left) <= set(removed)
+        assert all((SHM_DIR / n).exists() for n in live_files)    # the live participant's files stay
+        assert not (RUN_REGISTRY / f"{runner.popen.pid}.json").exists()
+        summary = json.loads((run_dir / "hil_summary.json").read_text())
+        assert summary["status"] == "aborted" and "runner died" in summary["failure"]
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.parametrize("sig, point", [(signal.SIGTERM, "run dir"), (signal.SIGINT, "running (first")])
+def test_signal_to_the_runner_stops_the_run_cleanly_and_fails_it(tmp_path, sig, point):
+    runner = Runner(tmp_path, 97, "--duration", "60")
+    runner.wait_line(point)
+    run_dir = _run_dir(runner)
+    runner.popen.send_signal(sig)
+    code, out = runner.rest()
+    assert code == 1 and "Traceback" not in out, out
+    assert f"FAILED: interrupted by {sig.name}" in out
+    summary = json.loads((run_dir / "hil_summary.json").read_text())
+    assert summary["status"] == "failed" and "interrupted" in summary["failure"]
+    for entry in os.listdir("/proc"):   # no orphans
+        if entry.isdigit():
+            try:
+                assert str(run_dir).encode() not in Path(f"/proc/{entry}/cmdline").read_bytes()
+            except OSError:
+                continue
