@@ -178,7 +178,12 @@ def process_start(pid: int) -> int | None:
 
 
 def _alive(pid: int, start) -> bool:
-    return start is not None and process_start(pid) == start
+    """Process `pid` started at `start` still runs (a zombie, unreaped, does not)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return False
+    return start is not None and fields[0] not in ("Z", "X") and int(fields[19]) == start
 
 
 class ShmTracker:
