@@ -337,6 +337,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     env = isolation.ros_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
+    stop = _StopRequest()   # from here on a signal stops the run in order (checked at each turn)
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     procs = ProcessGroup(env, run_dir / "logs", opts.niceness)
     removed_dead = clean_dead_runs()
     if removed_dead:
@@ -351,8 +353,6 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     progress = {"status": "running", "pid": os.getpid(), "run_dir": str(run_dir), "mode": mode, "domain_id": domain,
                 "sim_time_s": 0.0, "wall_time_s": 0.0, "deaths": [], "errors": []}
     write_json_atomic(summary, progress)
-    stop = _StopRequest()
-    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     monitor = None
     deaths, killed = [], False
     monitor_errors, sim_time, stop_reason = {}, 0.0, ""
