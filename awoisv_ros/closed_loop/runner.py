@@ -18,6 +18,7 @@ from ..frenet import Scenario
 from ..frenet.horizon import horizon_speed
 from ..metrics import compute_metrics
 from ..sim import PlantConfig, SpeedController, TruthPlant
+from ..sim.plant import DEFAULT_RHS
 from ..vehicle import VehicleParams
 
 SERIES = ("t", "x", "y", "psi", "s", "d", "e_psi", "e_psi_ref", "heading_error", "beta", "r", "v",
@@ -49,13 +50,15 @@ class ClosedLoopResult:
 
 def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
              mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
-             duration: float | None = None, progress: bool = True) -> ClosedLoopResult:
+             duration: float | None = None, progress: bool = True,
+             plant_rhs: str = DEFAULT_RHS) -> ClosedLoopResult:
     """Run `controller` on `scenario` against the truth plant until the scenario ends (or
-    `duration` s). Deterministic for a given plant seed."""
+    `duration` s). Deterministic for a given plant seed. plant_rhs: the plant's right-hand side,
+    "numba" (compiled, default) or "python" (the reference implementation)."""
     vehicle = vehicle or VehicleParams.default()
     cfg = mpc_config or MpcConfig.from_yaml()
     ctrl = make_controller(controller, vehicle, cfg)
-    plant = TruthPlant(vehicle, plant_config or PlantConfig.from_yaml())
+    plant = TruthPlant(vehicle, plant_config or PlantConfig.from_yaml(), rhs=plant_rhs)
     speed_loop = SpeedController(vehicle)
     path, profile = scenario.path, scenario.speed_profile
     x0, y0, psi0 = scenario.initial_pose()

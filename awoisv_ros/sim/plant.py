@@ -20,6 +20,8 @@ from . import magic_formula as mf
 from .config import PlantConfig
 
 _BODY = 6  # x, y, psi, vx, vy, r
+RHS_IMPLEMENTATIONS = ("numba", "python")  # compiled kernel (sim/fast_rhs.py), Python reference
+DEFAULT_RHS = "numba"
 
 
 def _frozen(values) -> np.ndarray:
@@ -88,15 +90,20 @@ class TruthPlant:
 
     The plant's own parameters are the nominal ones times the config's scale factors
     (`true_vehicle`). Commands: per-wheel steering angle commands (rad) and wheel torques (N m,
-    positive drives the wheel forward), held constant over a `step`.
+    positive drives the wheel forward), held constant over a `step`. `rhs` selects the
+    integrator's right-hand side: "numba" (compiled, sim/fast_rhs.py, the default) or "python"
+    (the reference, `_rhs`); both integrate the same equations (agreement to 1e-9 is tested).
     """
 
-    def __init__(self, vehicle: VehicleParams, config: PlantConfig | None = None):
+    def __init__(self, vehicle: VehicleParams, config: PlantConfig | None = None, rhs: str = DEFAULT_RHS):
         if not isinstance(vehicle, VehicleParams):
             raise ValueError("vehicle: must be a VehicleParams")
         config = PlantConfig.default() if config is None else config
         if not isinstance(config, PlantConfig):
             raise ValueError("config: must be a PlantConfig")
+        if rhs not in RHS_IMPLEMENTATIONS:
+            raise ValueError(f"rhs: must be one of {RHS_IMPLEMENTATIONS}, got {rhs!r}")
+        self.rhs = rhs
         self.vehicle = vehicle
         self.config = config
         self.true_vehicle = vehicle.scaled(
@@ -144,6 +151,13 @@ class TruthPlant:
         self._inv_low_speed = 1.0 / config.low_speed_damping_speed
         self._rolling_gain = config.rolling_resistance * tv.wheel_radius
         self._inv_rolling_speed = 1.0 / config.rolling_resistance_speed
+        self._kernel = None
+        if rhs == "numba":
+            from . import fast_rhs  # numba is imported (and the kernel loaded) only when used
+
+            self._kernel = fast_rhs
+            self._kernel_args = (fast_rhs.kernel_constants(self), self._px, self._py,
+                                 self._axle_static, self._long_gain, self._lat_gain, self._fz_static)
         self.reset()
 
     # ------------------------------------------------------------------ public API
@@ -190,13 +204,16 @@ class TruthPlant:
         s = self._s.copy()
         if not self.config.steering_actuators:
             s[self._delta] = cmd
-        for _ in range(substeps):
-            k1 = self._rhs(s, cmd, torque)
-            k2 = self._rhs(s + 0.5 * h * k1, cmd, torque)
-            k3 = self._rhs(s + 0.5 * h * k2, cmd, torque)
-            k4 = self._rhs(s + h * k3, cmd, torque)
-            s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            np.clip(s[self._delta], -tv.steer_max, tv.steer_max, out=s[self._delta])
+        if self._kernel is not None:
+            s = self._kernel.rk4_steps(s, cmd, torque, h, substeps, *self._kernel_args)
+        else:
+            for _ in range(substeps):
+                k1 = self._rhs(s, cmd, torque)
+                k2 = self._rhs(s + 0.5 * h * k1, cmd, torque)
+                k3 = self._rhs(s + 0.5 * h * k2, cmd, torque)
+                k4 = self._rhs(s + h * k3, cmd, torque)
+                s = s + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                np.clip(s[self._delta], -tv.steer_max, tv.steer_max, out=s[self._delta])
         if not np.all(np.isfinite(s)):
             raise FloatingPointError("TruthPlant.step: integration diverged; state left unchanged")
         self._s = s
@@ -305,7 +322,15 @@ class TruthPlant:
             fx, fy = mf.friction_circle(fx, fy, mu * fz)
         return fx, fy
 
+    def _rhs_compiled(self, s, cmd, torque):
+        """The compiled kernel's state derivative (needs rhs="numba"); for the agreement test."""
+        out = np.empty(self._size)
+        self._kernel.rhs(np.asarray(s, dtype=float), np.asarray(cmd, dtype=float),
+                         np.asarray(torque, dtype=float), *self._kernel_args, out)
+        return out
+
     def _rhs(self, s, cmd, torque):
+        """State derivative, Python reference implementation (the equations of docs/plant.md)."""
         cfg, tv = self.config, self.true_vehicle
         vx, vy, r, psi = float(s[3]), float(s[4]), float(s[5]), float(s[2])
         delta = s[self._delta]
