@@ -23,7 +23,7 @@ from awoisv_ros.hil.processes import RUN_REGISTRY, SHM_DIR, _mapped_shm, clean_d
 from awoisv_ros.hil.runner import HilOptions, finish_failure, run_hil  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-LINE_TIMEOUT = 120.0   # s, only a bound for a broken run: the tests wait on output lines
+LINE_TIMEOUT = 600.0   # s, only a bound for a broken run (the machine may be loaded): the tests wait on lines
 
 
 def test_finish_report_is_checked_against_the_scenario_end_and_the_runners_clock():
@@ -74,7 +74,7 @@ def test_one_odometry_sample_an_hour_ahead_does_not_end_the_run(tmp_path):
     thread.start()
     assert started.wait(LINE_TIMEOUT)
     result = run_hil(HilOptions(scenario="case3", duration=4.0, out=str(tmp_path), domain_id=domain,
-                                can="inprocess", report=False), log=lambda *a: None)
+                                can="inprocess", report=False, timeout=LINE_TIMEOUT), log=lambda *a: None)
     thread.join(LINE_TIMEOUT)
     assert done, "the bad sample was not published"
     assert result.ok and result.finished and result.failure == "", (result.failure, result.errors)

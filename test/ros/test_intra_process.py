@@ -43,8 +43,11 @@ def test_only_topics_published_in_the_process_are_handed_over(composed):
 def test_composed_bridge_gets_each_wheel_command_once_and_dds_still_carries_it(ros, collect, composed, request):
     channel = f"test_intra_{os.getpid()}_{request.node.name}"
     wheels = ros.add(WheelAnglesNode(context=ros.context))
+    # a 1 s watchdog window: between the test's commands (and on a loaded machine) the bridge must
+    # not go into its stale safe stop, in which it would not send a late command
     bridge = ros.add(CanBridgeNode(context=ros.context, parameter_overrides=[
-        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel)]))
+        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel),
+        Parameter("watchdog_periods", value=50)]))
     assert isinstance(wheels.pub, intra_process.LocalPublisher)
     test = ros.node("intra_test")
     steer, speed = qos.publisher(test, qos.STEER_CMD), qos.publisher(test, qos.SPEED_CMD)

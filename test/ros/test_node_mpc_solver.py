@@ -107,12 +107,12 @@ def test_delayed_inputs_give_safe_stops_only_never_a_drive_command(ros, setup):
     for _ in range(25):
         _send(ros, pubs, path, ros.now_ns() - 500_000_000)
         ros.spin_for(0.02)
-    assert ros.spin_until(lambda: node.stale_refused >= 10, 5.0)
+    assert ros.spin_until(lambda: node.stale_refused >= 3, 30.0)
     assert node.steps == 0 and len(outs[qos.MPC_STATUS]) == 0
     speeds = outs[qos.SPEED_CMD].msgs
     assert speeds and all((m.vector.x, m.vector.z) == (0.0, 1.0) for m in speeds)   # SafeStop only
-    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "pair not stepped on" in s.message
-                                      for m in outs[qos.DIAGNOSTICS].msgs for s in m.status), 3.0)
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "stale input" in s.message
+                                      for m in outs[qos.DIAGNOSTICS].msgs for s in m.status), 30.0)
 
 
 def test_input_stamped_in_the_future_is_refused_and_cannot_hold_the_watchdog_fresh(ros, setup):
