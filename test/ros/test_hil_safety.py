@@ -120,6 +120,14 @@ class Runner:
         return code, "".join(self.lines)
 
 
+def _dead(pid: int) -> bool:
+    """Process gone or a zombie (its parent, the killed runner, cannot reap it)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] in ("Z", "X")
+    except OSError:
+        return True
+
+
 def _run_dir(runner: Runner) -> Path:
     line = next(l for l in runner.lines if "run dir" in l)
     return Path(line.rsplit("run dir ", 1)[1].strip())
@@ -151,8 +159,8 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
         runner.popen.kill()
         runner.rest()
         for pid, _ in record["pids"]:
-            while Path(f"/proc/{pid}").exists() and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z":
-                time.sleep(0.05)   # bounded by the kernel reaping a SIGKILLed process
+            while not _dead(pid):
+                time.sleep(0.05)   # bounded by the kernel ending a SIGKILLed process
         record = json.loads((RUN_REGISTRY / f"{runner.popen.pid}.json").read_text())
         left = [n for n in record["shm"] if (SHM_DIR / n).exists()]
         assert left, "the killed run left no shared-memory files: nothing to test"
