@@ -1,9 +1,21 @@
-"""ament_python packaging for awoisv_ros (works with colcon and with pip)."""
+"""ament_python packaging for awoisv_ros (works with colcon and with pip).
+
+The config files live once in git, under config/. colcon installs them into
+share/awoisv_ros/config (data_files); every build also copies them into the Python package
+(awoisv_ros/config in the build directory) so a pip-installed wheel carries them too.
+awoisv_ros/resources.py finds them in either place (or in the source tree).
+"""
+import re
+import shutil
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
 
 PACKAGE = "awoisv_ros"
+HERE = Path(__file__).resolve().parent
+CONFIG_FILES = sorted(glob("config/*.yaml") + glob("config/scenarios/*.yaml"))
 
 # Every executable: (console name, module:function). `ros2 run awoisv_ros <name>` finds them in
 # lib/awoisv_ros thanks to setup.cfg; pip users get them on PATH.
@@ -26,6 +38,26 @@ CONSOLE_SCRIPTS = [
     ("awoisv-tube-synthesis", "awoisv_ros.closed_loop.tube_synthesis:main"),
 ]
 
+
+def requirements(path="requirements.txt"):
+    """Runtime dependencies: requirements.txt without comments (the one list)."""
+    lines = (re.split(r"\s+#", line, maxsplit=1)[0].strip() for line in (HERE / path).read_text().splitlines())
+    return [line for line in lines if line and not line.startswith(("#", "-"))]
+
+
+class BuildPyWithConfig(build_py):
+    """build_py that also puts config/ into the built package as awoisv_ros/config (wheel data)."""
+
+    def run(self):
+        super().run()
+        if getattr(self, "editable_mode", False):
+            return  # an editable install reads the source tree's config/
+        for name in CONFIG_FILES:
+            target = Path(self.build_lib) / PACKAGE / name
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(HERE / name, target)
+
+
 setup(
     name=PACKAGE,
     version="0.1.0",
@@ -36,10 +68,14 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + PACKAGE + "/data", glob(PACKAGE + "/data/*.json")),
+        ("share/" + PACKAGE + "/dbc", glob("msg_bridge/*.dbc")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools"],
-    zip_safe=True,
+    cmdclass={"build_py": BuildPyWithConfig},
+    python_requires=">=3.11",
+    install_requires=requirements(),
+    zip_safe=False,
     maintainer="awoisv_ros maintainers",
     maintainer_email="maintainers@awoisv-ros.org",
     description="FT-LTVMPC path tracking for all-wheel omni-directional independent steering vehicles",

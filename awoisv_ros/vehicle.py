@@ -8,9 +8,16 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .resources import config_file
+
 GRAVITY = 9.81  # m/s^2
 
-DEFAULT_VEHICLE_FILE = Path(__file__).resolve().parent.parent / "config" / "vehicle_4axle.yaml"
+VEHICLE_FILE = "vehicle_4axle.yaml"  # default vehicle, found by resources.config_file
+
+
+def default_vehicle_file() -> Path:
+    """The default vehicle file where the package is installed (or in the source tree)."""
+    return config_file(VEHICLE_FILE)
 
 
 @dataclass(frozen=True)
@@ -76,9 +83,10 @@ class VehicleParams:
         return cls(**{n: data[n] for n in names})
 
     @classmethod
-    def from_yaml(cls, path: str | Path = DEFAULT_VEHICLE_FILE) -> "VehicleParams":
-        """Load from a YAML file holding a top-level `vehicle:` mapping (or the bare mapping)."""
-        path = Path(path)
+    def from_yaml(cls, path: str | Path | None = None) -> "VehicleParams":
+        """Load from a YAML file holding a top-level `vehicle:` mapping (or the bare mapping);
+        None: the default vehicle file (config/vehicle_4axle.yaml, see resources.py)."""
+        path = Path(path) if path is not None else default_vehicle_file()
         try:
             data = yaml.safe_load(path.read_text())
         except (OSError, yaml.YAMLError) as exc:
@@ -90,7 +98,7 @@ class VehicleParams:
     @classmethod
     def default(cls) -> "VehicleParams":
         """The paper's 4-axle vehicle (config/vehicle_4axle.yaml)."""
-        return cls.from_yaml(DEFAULT_VEHICLE_FILE)
+        return cls.from_yaml(None)
 
     def scaled(self, **factors: float) -> "VehicleParams":
         """Copy with fields multiplied by factors, e.g. scaled(mass=1.1, cornering_stiffness=0.9)."""

@@ -1,20 +1,22 @@
-"""Packaging: package.xml contents and a colcon build of a copy of the package into tmp_path."""
+"""Packaging metadata: package.xml, setup.py and requirements.txt agree with what the code imports.
+
+The installs themselves (colcon workspace, pip into a fresh venv) are tested in test/install/."""
 import ast
-import os
+import importlib.metadata
 import re
-import shutil
-import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 PACKAGE = "awoisv_ros"
 ROS_EXEC_DEPENDS = {"rclpy", "std_msgs", "geometry_msgs", "nav_msgs", "sensor_msgs", "diagnostic_msgs",
                     "rosgraph_msgs"}
-NOT_COPIED = {".git", ".venv", "build", "install", "log", "results", ".pytest_cache"}
+CODE_DIRS = ("awoisv_ros", "msg_bridge", "launch")
+OWN = {"awoisv_ros", "msg_bridge"}
+# ROS packages not on PyPI (the launch file's imports): declared in package.xml, not in requirements.txt
+ROS_ONLY = {"launch", "launch_ros"}
 
 
 def _console_scripts() -> list[str]:
@@ -24,11 +26,6 @@ def _console_scripts() -> list[str]:
         if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == "CONSOLE_SCRIPTS" for t in node.targets):
             return [name for name, _target in ast.literal_eval(node.value)]
     raise AssertionError("setup.py defines no CONSOLE_SCRIPTS")
-
-
-def _colcon() -> str | None:
-    beside_python = Path(sys.executable).parent / "colcon"
-    return str(beside_python) if beside_python.is_file() else shutil.which("colcon")
 
 
 def test_package_xml_is_format_3_with_ros_exec_depends():
@@ -53,28 +50,59 @@ def test_setup_py_version_matches_package_xml():
     assert _console_scripts()
 
 
-def test_colcon_build_installs_scripts_index_and_config(tmp_path):
-    colcon = _colcon()
-    if colcon is None:
-        pytest.skip("colcon not installed (pip install colcon-common-extensions)")
-    repo_outputs = {n for n in ("build", "install", "log") if (REPO / n).exists()}
-    src = tmp_path / "src" / PACKAGE
-    shutil.copytree(REPO, src, ignore=lambda d, names: [n for n in names if Path(d) == REPO and n in NOT_COPIED
-                                                         or n == "__pycache__"])
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("COLCON", "AMENT_", "PYTHONPATH"))}
-    env["COLCON_HOME"] = str(tmp_path / "colcon_home")
-    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
-    cmd = [colcon, "--log-base", str(tmp_path / "log"), "build", "--base-paths", str(tmp_path / "src"),
-           "--build-base", str(tmp_path / "build"), "--install-base", str(tmp_path / "install"),
-           "--event-handlers", "console_direct-"]
-    proc = subprocess.run(cmd, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, f"colcon build failed:\n{proc.stdout}\n{proc.stderr}"
-    prefix = tmp_path / "install" / PACKAGE  # colcon's default isolated layout
-    for name in _console_scripts():
-        script = prefix / "lib" / PACKAGE / name
-        assert script.is_file() and os.access(script, os.X_OK), script
-    assert (prefix / "share" / "ament_index" / "resource_index" / "packages" / PACKAGE).is_file()
-    assert (prefix / "share" / PACKAGE / "package.xml").is_file()
-    assert (prefix / "share" / PACKAGE / "config" / "vehicle_4axle.yaml").is_file()
-    assert list((prefix / "lib").glob(f"python3*/site-packages/{PACKAGE}/kinematics.py"))
-    assert {n for n in ("build", "install", "log") if (REPO / n).exists()} == repo_outputs  # repo untouched
+def _imported_top_level_modules() -> set[str]:
+    names = set()
+    for d in CODE_DIRS:
+        for path in (REPO / d).rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    names |= {a.name.split(".")[0] for a in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                    names.add(node.module.split(".")[0])
+    return names - set(sys.stdlib_module_names) - OWN - {"__future__"}
+
+
+def _requirement_names(path="requirements.txt") -> set[str]:
+    names = set()
+    for line in (REPO / path).read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line and not line.startswith("-"):
+            names.add(re.split(r"[\[<>=!~ ;]", line, maxsplit=1)[0].lower().replace("_", "-"))
+    return names
+
+
+def test_package_xml_declares_every_ros_package_the_code_imports():
+    dists = importlib.metadata.packages_distributions()
+    imported = _imported_top_level_modules()
+    ros = {m for m in imported if any(d.startswith("ros-jazzy-") for d in dists.get(m, []))} | (imported & ROS_ONLY)
+    assert {"rclpy", "trajectory_msgs", "builtin_interfaces", "rcl_interfaces", "ament_index_python",
+            "launch", "launch_ros"} <= ros   # the scan sees them
+    declared = {e.text.strip() for e in ET.parse(REPO / "package.xml").getroot().findall("exec_depend")}
+    assert ros - declared == set()
+
+
+def test_requirements_txt_covers_every_third_party_import():
+    dists = importlib.metadata.packages_distributions()
+    imported = _imported_top_level_modules() - ROS_ONLY
+    required = _requirement_names()
+    missing = {}
+    for module in imported:
+        names = {d.lower().replace("_", "-") for d in dists.get(module, [])}
+        if any(n.startswith("ros-jazzy-") for n in names):
+            continue   # message and client packages come with ros-jazzy-rclpy / -common-interfaces
+        if not names & required:
+            missing[module] = sorted(names)
+    assert missing == {}
+
+
+def test_setup_py_install_requires_is_requirements_txt():
+    tree = ast.parse((REPO / "setup.py").read_text())
+    kwargs = {kw.arg: kw.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+              and getattr(node.func, "id", None) == "setup" for kw in node.keywords}
+    call = kwargs["install_requires"]
+    assert isinstance(call, ast.Call) and call.func.id == "requirements" and not call.args   # read, not copied
+
+
+def test_config_files_are_kept_once_in_git():
+    assert not (REPO / PACKAGE / "config").exists()   # the wheel's copy is made at build time (setup.py)
+    assert sorted(p.name for p in (REPO / "config").glob("*.yaml"))

@@ -7,7 +7,7 @@ from scipy.optimize import fsolve
 
 from awoisv_ros.dynamics import vbr_rhs
 from awoisv_ros.kinematics import wheel_angles
-from awoisv_ros.sim import DEFAULT_PLANT_FILE, PlantConfig, SpeedController, TruthPlant
+from awoisv_ros.sim import PlantConfig, default_plant_file, SpeedController, TruthPlant
 from awoisv_ros.sim.magic_formula import MagicFormulaTire
 from awoisv_ros.vehicle import GRAVITY, VehicleParams
 
@@ -39,7 +39,7 @@ def drive(plant, controller, v_ref, delta, seconds, beta_ref=None, dt=0.02):
 
 # ---------------------------------------------------------------- configuration
 def test_yaml_matches_defaults_and_validation():
-    assert PlantConfig.from_yaml(DEFAULT_PLANT_FILE) == PlantConfig.default()
+    assert PlantConfig.from_yaml(default_plant_file()) == PlantConfig.default()
     assert PlantConfig.default().dt <= 0.002
     with pytest.raises(ValueError, match="dt"):
         PlantConfig(dt=0.005)

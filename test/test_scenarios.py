@@ -1,11 +1,11 @@
 """Tests for the scenario files config/scenarios/*.yaml and awoisv_ros.frenet.load_scenario."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from awoisv_ros.frenet import available_scenarios, load_scenario, scenario_dirs
-from awoisv_ros.frenet.scenario import SOURCE_SCENARIO_DIR
 from awoisv_ros.kinematics import MotionMode, motion_mode, wheel_angles
 from awoisv_ros.vehicle import VehicleParams
 
@@ -14,6 +14,8 @@ E_PSI_MAX = math.radians(30.0)      # rad, paper: reference relative heading wit
 STEER_RATE_MAX = math.radians(90.0)  # rad/s, SPEC: wheel steering rate bound
 R_MAX = 0.3                          # rad/s, SPEC: yaw-rate bound
 CASES = ("case1", "case2", "case3")
+
+SOURCE_SCENARIO_DIR = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 
 
 @pytest.fixture(scope="module")

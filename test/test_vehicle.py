@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from awoisv_ros.vehicle import DEFAULT_VEHICLE_FILE, GRAVITY, VehicleParams
+from awoisv_ros.vehicle import GRAVITY, VehicleParams, default_vehicle_file
 
 
 def _default_dict() -> dict:
@@ -20,7 +20,7 @@ def _with_axles(axle_x) -> VehicleParams:
 
 def test_default_file_loads_and_matches_paper_table_2():
     veh = VehicleParams.default()
-    assert veh == VehicleParams.from_yaml(DEFAULT_VEHICLE_FILE)
+    assert veh == VehicleParams.from_yaml(default_vehicle_file())
     assert veh.mass == 10000.0
     assert veh.yaw_inertia == 34823.0
     assert veh.axle_x == (3.55, 1.75, -1.75, -3.55)
@@ -181,5 +181,5 @@ def test_scaled_rejects_bad_factors(factors, field):
 
 
 def test_default_file_path_is_the_packaged_config():
-    assert Path(DEFAULT_VEHICLE_FILE).name == "vehicle_4axle.yaml"
-    assert Path(DEFAULT_VEHICLE_FILE).is_file()
+    assert Path(default_vehicle_file()).name == "vehicle_4axle.yaml"
+    assert Path(default_vehicle_file()).is_file()

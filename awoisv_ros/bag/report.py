@@ -203,7 +203,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scenario", help="scenario name/file (default: from the bag metadata)")
     ap.add_argument("--speed", type=float, help="scenario speed override (default: from the bag metadata)")
     ap.add_argument("--duration", type=float, help="only the first DURATION s (default: from the bag metadata)")
-    ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--no-plots", action="store_true", help="write metrics.json only, no figures")
     args = ap.parse_args(argv)
     try:
         metrics = report(args.bag, args.out, args.scenario, args.speed, args.duration, not args.no_plots)

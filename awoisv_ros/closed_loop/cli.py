@@ -13,22 +13,23 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..control import CONTROLLER_NAMES, MpcConfig
-from ..control.config import DEFAULT_MPC_FILE
 from ..frenet import Scenario, available_scenarios, load_scenario
 from ..metrics import SMOOTHNESS_WINDOW
-from ..sim import DEFAULT_PLANT_FILE, PlantConfig
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..resources import describe
+from ..sim import PlantConfig
+from ..vehicle import VehicleParams
 from . import plots
 from .runner import ClosedLoopResult, simulate
 
 
 @dataclass(frozen=True)
 class RunSettings:
-    """Configuration files and plant overrides shared by every run of one invocation."""
+    """Configuration files (None: the package default, see resources.py) and plant overrides
+    shared by every run of one invocation."""
 
-    vehicle: Path = DEFAULT_VEHICLE_FILE
-    mpc_config: Path = DEFAULT_MPC_FILE
-    plant_config: Path = DEFAULT_PLANT_FILE
+    vehicle: Path | None = None
+    mpc_config: Path | None = None
+    plant_config: Path | None = None
     noise: bool = True
     seed: int | None = None
 
@@ -75,9 +76,12 @@ def check_duration(parser: argparse.ArgumentParser, duration: float | None, mpc:
 
 def add_settings_arguments(parser: argparse.ArgumentParser) -> None:
     """--vehicle, --mpc-config, --plant-config, --no-noise, --seed."""
-    parser.add_argument("--vehicle", type=Path, default=DEFAULT_VEHICLE_FILE, help="vehicle YAML")
-    parser.add_argument("--mpc-config", type=Path, default=DEFAULT_MPC_FILE, help="controller YAML")
-    parser.add_argument("--plant-config", type=Path, default=DEFAULT_PLANT_FILE, help="truth-plant YAML")
+    parser.add_argument("--vehicle", type=Path, default=None,
+                        help=f"vehicle YAML (default: {describe('config/vehicle_4axle.yaml')})")
+    parser.add_argument("--mpc-config", type=Path, default=None,
+                        help=f"controller YAML (default: {describe('config/mpc.yaml')})")
+    parser.add_argument("--plant-config", type=Path, default=None,
+                        help=f"truth-plant YAML (default: {describe('config/plant.yaml')})")
     parser.add_argument("--no-noise", action="store_true", help="switch the plant's measurement noise off")
     parser.add_argument("--seed", type=non_negative_int, default=None, help="measurement-noise seed")
 

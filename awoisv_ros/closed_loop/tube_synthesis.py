@@ -3,19 +3,22 @@
 W is the 99th percentile, per component of (d, e_psi, beta, r), of the one-step (control period)
 prediction error of the controller's linearised model against the truth plant, measured on LTVMPC
 runs of Case 1 (5 m/s) and Case 3 with measurement noise off (noise is handled by the filter and
-the re-centring rule, not by the tube). The table is written to awoisv_ros/data/tube_table.json.
+the re-centring rule, not by the tube). The table is written to --out; the table shipped with the
+package (data/tube_table.json, which the controllers load) is replaced only with --overwrite-shipped.
 """
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 
 from ..control import MpcConfig
 from ..control.discretization import zoh
 from ..control.prediction_model import FrenetModel
-from ..control.tube import TUBE_TABLE_FILE, synthesize
+from ..control.tube import synthesize
 from ..frenet import load_scenario
+from ..resources import describe, shipped_paths
 from ..sim import PlantConfig
 from ..vehicle import VehicleParams
 from .runner import simulate
@@ -55,10 +58,18 @@ def estimate_disturbance(vehicle: VehicleParams, cfg: MpcConfig, duration: float
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="Estimate W from plant runs and write the RPI tube table.")
+    ap = argparse.ArgumentParser(prog="awoisv-tube-synthesis",
+                                 description="Estimate W from plant runs and write the RPI tube table.")
     ap.add_argument("--duration", type=float, default=None, help="s per run (default: whole scenario)")
-    ap.add_argument("--out", default=str(TUBE_TABLE_FILE))
+    ap.add_argument("--out", type=Path, required=True,
+                    help="JSON file to write the table to (the shipped table the controllers load: "
+                         f"{describe('data/tube_table.json')})")
+    ap.add_argument("--overwrite-shipped", action="store_true",
+                    help="allow --out to replace the table shipped with the package")
     args = ap.parse_args(argv)
+    if args.out.resolve().parent in shipped_paths() and not args.overwrite_shipped:
+        ap.error(f"--out {args.out} is the table shipped with the package; "
+                 "add --overwrite-shipped to replace it")
     vehicle, cfg = VehicleParams.default(), MpcConfig.from_yaml()
     w = estimate_disturbance(vehicle, cfg, args.duration)
     print("W (p%.0f one-step error): d %.5f m, e_psi %.5f rad, beta %.5f rad, r %.5f rad/s" % (PERCENTILE, *w))

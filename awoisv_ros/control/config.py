@@ -8,12 +8,19 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-DEFAULT_MPC_FILE = Path(__file__).resolve().parents[2] / "config" / "mpc.yaml"
+from ..resources import config_file
+
+MPC_FILE = "mpc.yaml"  # default controller configuration, found by resources.config_file
 CONTROLLER_NAMES = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc")
 _VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
                  "feedback_integral_weight": 2, "kalman_process_var": 5, "kalman_measurement_var": 5,
                  "hysteresis": 5}
 
+
+
+def default_mpc_file() -> Path:
+    """The default controller file where the package is installed (or in the source tree)."""
+    return config_file(MPC_FILE)
 
 @dataclass(frozen=True)
 class MpcConfig:
@@ -99,8 +106,10 @@ class MpcConfig:
         return cls(**data)
 
     @classmethod
-    def from_yaml(cls, path: str | Path = DEFAULT_MPC_FILE, **overrides) -> "MpcConfig":
-        """Read the `mpc_solver.ros__parameters` block (or a bare mapping); overrides win."""
+    def from_yaml(cls, path: str | Path | None = None, **overrides) -> "MpcConfig":
+        """Read the `mpc_solver.ros__parameters` block (or a bare mapping); overrides win.
+        None: the default controller file (config/mpc.yaml, see resources.py)."""
+        path = Path(path) if path is not None else default_mpc_file()
         try:
             data = yaml.safe_load(Path(path).read_text())
         except OSError as exc:

@@ -33,7 +33,6 @@ from .config import MpcConfig
 from .discretization import zoh
 from .prediction_model import FrenetModel
 
-TUBE_TABLE_FILE = Path(__file__).resolve().parent.parent / "data" / "tube_table.json"
 NE = 7                  # tube error [s, d, e_psi, beta, r, z_d, z_psi]
 SUB = [1, 2, 3, 4]      # (d, e_psi, beta, r): the controllable part of the error
 INTEGRATED = [1, 2]     # d and e_psi are integrated into z
@@ -160,14 +159,14 @@ class TubeTable:
         h = (1 - t) * self.half_widths[j] + t * self.half_widths[j + 1]
         return h, (1 - t) * self.gains[j] + t * self.gains[j + 1]
 
-    def save(self, path: Path = TUBE_TABLE_FILE) -> None:
+    def save(self, path: Path) -> None:
         Path(path).write_text(json.dumps({
             "speeds_mps": self.speeds.tolist(), "half_widths": self.half_widths.tolist(),
             "gains": self.gains.tolist(), "disturbance_per_step": self.disturbance.tolist(),
             "config": self.fingerprint}, indent=1))
 
     @classmethod
-    def load(cls, path: Path = TUBE_TABLE_FILE) -> "TubeTable":
+    def load(cls, path: Path) -> "TubeTable":
         data = json.loads(Path(path).read_text())
         return cls(np.asarray(data["speeds_mps"]), np.asarray(data["half_widths"]),
                    np.asarray(data["gains"]), np.asarray(data["disturbance_per_step"]), data["config"])

@@ -22,7 +22,8 @@ from .config import MpcConfig
 from .error_filter import FilteredError
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
-from .tube import (INTEGRATED, NE, TUBE_TABLE_FILE, Z, TubeTable, gain_fingerprint, integrator_decay,
+from ..resources import tube_table_file
+from .tube import (INTEGRATED, NE, Z, TubeTable, gain_fingerprint, integrator_decay,
                    synthesize)
 
 DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
@@ -33,11 +34,12 @@ _INTEGRATED_ROWS = slice(INTEGRATED[0], INTEGRATED[-1] + 1)  # views instead of 
 
 
 def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
-    """The stored table (awoisv_ros/data/tube_table.json) when it was made for this gain
+    """The shipped table (data/tube_table.json, see resources.py) when it was made for this gain
     configuration; otherwise one synthesised now for the stored (or default) disturbance."""
     disturbance = DEFAULT_DISTURBANCE
-    if TUBE_TABLE_FILE.exists():
-        table = TubeTable.load(TUBE_TABLE_FILE)
+    stored = tube_table_file()
+    if stored is not None:
+        table = TubeTable.load(stored)
         if table.fingerprint == gain_fingerprint(cfg, vehicle):
             return table
         disturbance = table.disturbance[1:]

@@ -14,17 +14,15 @@ awoisv_ros (ament_index_python, if importable), then AMENT_PREFIX_PATH entries.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from .. import resources
 from .path import ReferencePath
 from .profiles import finite_number
 from .speed import SpeedProfile
 from .yaml_io import read_mapping
 
-PACKAGE = "awoisv_ros"
-SOURCE_SCENARIO_DIR = Path(__file__).resolve().parents[2] / "config" / "scenarios"
 DEFAULT_TIME_FACTOR = 1.5
 _INITIAL_KEYS = {"s", "d", "e_psi_deg", "v"}
 _STOP_KEYS = {"at", "time_factor"}
@@ -72,20 +70,8 @@ class Scenario:
 
 
 def scenario_dirs() -> list[Path]:
-    """Existing directories searched for scenario names, in order."""
-    dirs = [SOURCE_SCENARIO_DIR]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        dirs.append(Path(get_package_share_directory(PACKAGE)) / "config" / "scenarios")
-    except (ImportError, LookupError, OSError, ValueError):
-        pass
-    for prefix in filter(None, os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep)):
-        dirs.append(Path(prefix) / "share" / PACKAGE / "config" / "scenarios")
-    unique = []
-    for d in dirs:
-        if d.is_dir() and d.resolve() not in [u.resolve() for u in unique]:
-            unique.append(d)
-    return unique
+    """Existing directories searched for scenario names, in order (see resources.py)."""
+    return resources.scenario_dirs()
 
 
 def available_scenarios() -> list[str]:

@@ -27,7 +27,8 @@ import yaml
 
 from msg_bridge import DEFAULT_UDP_GROUP
 
-from ..nodes.params import MPC_FILE, NODES_FILE
+from ..nodes.params import mpc_file, nodes_file
+from ..resources import describe
 from . import isolation, pm_qos
 from .processes import ProcessGroup, ShmTracker, scheduling
 
@@ -308,7 +309,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         rt = 0
         if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
             rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
-        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
+        procs.start(name, _argv(nodes, [nodes_file(), mpc_file(), over]), extra, rt)
     tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
     plant_scheduling = scheduling(procs.procs[plant_proc].pid)
     if opts.realtime:
@@ -404,7 +405,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ap = argparse.ArgumentParser(prog="awoisv-hil", description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="case3", help="scenario name or YAML file (default case3)")
+    ap.add_argument("--scenario", default="case3", help="scenario name or YAML file (default case3: "
+                    f"{describe('config/scenarios/case3.yaml')}); node parameters from {describe('config/nodes.yaml')}")
     ap.add_argument("--controller", default="ft-ltvmpc", help="ltvmpc | t-ltvmpc | ft-ltvmpc | nmpc | cmpc")
     ap.add_argument("--speed", type=float, help="peak speed override, m/s")
     ap.add_argument("--duration", type=float, help="stop after this much scenario time, s")
@@ -427,7 +429,8 @@ def main(argv=None) -> int:
                          f"tracker's; 0 = normal scheduling (default {PLANT_RT_PRIORITY}, or one below a lower "
                          f"tracker priority)")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
-    ap.add_argument("--no-report", action="store_true")
+    ap.add_argument("--no-report", action="store_true",
+                    help="skip the report (metrics.json and figures from the bag) after the run")
     args = ap.parse_args(argv)
     if args.can == "auto" and not isolation.in_private_netns() and isolation.unshare_flags() is not None:
         isolation.reexec_in_netns([sys.executable, "-m", "awoisv_ros.hil.runner", *argv])

@@ -20,7 +20,7 @@ from rclpy.node import Node
 from msg_bridge import TRACKER_TX_IDS, EcuStatus, FrameError, SteeringCommandSender, decode_frame, open_bus
 from msg_bridge.bus import SUPPORTED_INTERFACES
 
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
@@ -29,7 +29,8 @@ from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
 PARAMS = (
-    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
+          default_file="config/vehicle_4axle.yaml"),
     Param("can_interface", "virtual", "-", "python-can interface: virtual | socketcan | udp_multicast",
           one_of(*SUPPORTED_INTERFACES), " | ".join(SUPPORTED_INTERFACES)),
     Param("can_channel", "awoisv", "-", "bus channel: virtual name, socketcan device (vcan0) or IPv4 group"),
@@ -48,7 +49,7 @@ class CanBridgeNode(Node):
     def __init__(self, **kwargs):
         super().__init__("can_bridge", **kwargs)
         self.p = p = declare(self, PARAMS)
-        vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], VEHICLE_FILE))
         self.names = cv.wheel_joint_names(vehicle.n_axles)
         self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
         self.sender = SteeringCommandSender(self.bus, vehicle.n_axles, max_steer_rad=vehicle.steer_max,

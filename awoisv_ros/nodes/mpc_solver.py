@@ -10,16 +10,17 @@ deceleration at `safe_deceleration`) with an ERROR diagnostic until fresh inputs
 from __future__ import annotations
 
 from dataclasses import fields
+from pathlib import Path
 
 from rclpy.node import Node
 
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
 from ..control.config import CONTROLLER_NAMES
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter, array_msg, status_msg
-from .params import MPC_FILE, Param, config_path, declare, one_of, positive
+from .params import Param, config_path, declare, help_text, mpc_file, one_of, positive
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
@@ -41,9 +42,10 @@ CONTROLLER_UNITS = {
 }
 
 
-def _yaml_comments(path=MPC_FILE) -> dict:
+def _yaml_comments(path=None) -> dict:
+    """Comment of each `key: value  # comment` line of the controller file (config/mpc.yaml)."""
     out = {}
-    for line in path.read_text().splitlines():
+    for line in Path(path or mpc_file()).read_text().splitlines():
         key, sep, rest = line.strip().partition(":")
         if sep and "#" in rest and not key.startswith("#"):
             out[key] = rest.split("#", 1)[1].strip()
@@ -63,12 +65,26 @@ def controller_params() -> tuple[Param, ...]:
 
 
 NODE_PARAMS = (
-    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
+          default_file="config/vehicle_4axle.yaml"),
     Param("watchdog_periods", 3, "periods", "inputs older than this -> safe stop + ERROR", positive, "> 0"),
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
 )
-PARAMS = NODE_PARAMS + controller_params()
+
+
+def __getattr__(name: str):
+    """PARAMS (node + controller parameters) is built on first use: it reads config/mpc.yaml."""
+    if name == "PARAMS":
+        return NODE_PARAMS + controller_params()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def node_help() -> str:
+    return help_text("mpc_solver", NODE_PARAMS + controller_params(),
+                     f"Controller parameter defaults are MpcConfig's; awoisv-hil and the launch file load "
+                     f"{mpc_file()} on top.")
+
 
 _LEVELS = {SolveStatus.SOLVED: OK, SolveStatus.SOLVED_INACCURATE: WARN, SolveStatus.SHIFTED_PREVIOUS: WARN,
            SolveStatus.REJECTED_INPUT: ERROR, SolveStatus.SAFE_STOP: ERROR}
@@ -78,13 +94,13 @@ STATE_NAMES = ("s", "d", "e_psi", "beta", "r")
 class MpcSolverNode(Node):
     def __init__(self, **kwargs):
         super().__init__("mpc_solver", **kwargs)
-        values = declare(self, PARAMS)
+        values = declare(self, NODE_PARAMS + controller_params())
         self.p = {p.name: values[p.name] for p in NODE_PARAMS}
         self.cfg = MpcConfig.from_dict({p.name: values[p.name] for p in controller_params()})
-        self.vehicle = VehicleParams.from_yaml(config_path(self.p["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        self.vehicle = VehicleParams.from_yaml(config_path(self.p["vehicle_file"], VEHICLE_FILE))
         self.controller = make_controller(self.cfg.controller, self.vehicle, self.cfg)
         self.get_logger().info(f"controller {self.cfg.controller}, N = {self.cfg.horizon}, "
-                               f"T_mpc = {self.cfg.mpc_period} s (parameters: {MPC_FILE.name})")
+                               f"T_mpc = {self.cfg.mpc_period} s (parameters: {mpc_file().name})")
         self.frenet = None      # (stamp_ns, stamp, state tuple)
         self.horizon = None     # (stamp_ns, HorizonData)
         self.last_solved_ns = None

@@ -28,7 +28,8 @@ from .watchdog import DropCounter, FreshnessWatchdog
 MAX_LOGGED_SAMPLES = 1_000_000  # receive-time log cap (5.5 h at 50 Hz)
 
 PARAMS = (
-    Param("scenario", "case3", "-", "scenario name (config/scenarios) or scenario YAML file"),
+    Param("scenario", "case3", "-", "scenario name (config/scenarios) or scenario YAML file",
+          default_file="config/scenarios/case3.yaml"),
     Param("speed", 0.0, "m/s", "peak target speed override (0: the scenario's own)", non_negative, ">= 0"),
     Param("path_source", "scenario", "-", "scenario | topic (nav_msgs/Path on /awoisv/path_input)",
           one_of("scenario", "topic"), "scenario or topic"),

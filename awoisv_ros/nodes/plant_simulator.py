@@ -38,8 +38,9 @@ from msg_bridge.bus import SUPPORTED_INTERFACES
 
 from ..dynamics import kinematic_motion
 from ..frenet import load_scenario
-from ..sim import DEFAULT_PLANT_FILE, PlantConfig, SpeedController, TruthPlant
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..sim import PlantConfig, SpeedController, TruthPlant
+from ..sim.config import PLANT_FILE
+from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, WARN, DiagnosticReporter, status_values
@@ -50,10 +51,13 @@ DRIVE_ID = DB.get_message_by_name("DriveCmd").frame_id
 MAX_TIMING_EVENTS = 10_000   # real time: missed-period and overrun records kept for the stats file
 
 PARAMS = (
-    Param("scenario", "case3", "-", "scenario whose initial state the plant starts in"),
+    Param("scenario", "case3", "-", "scenario whose initial state the plant starts in",
+          default_file="config/scenarios/case3.yaml"),
     Param("speed", 0.0, "m/s", "peak target speed override of the scenario (0: its own)", non_negative, ">= 0"),
-    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
-    Param("plant_file", "", "-", "plant YAML ('' = config/plant.yaml)"),
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
+          default_file="config/vehicle_4axle.yaml"),
+    Param("plant_file", "", "-", "plant YAML ('' = config/plant.yaml)",
+          default_file="config/plant.yaml"),
     Param("time_mode", "sim", "-", "sim (lock-step, publishes /clock) | realtime (wall-clock 50 Hz)",
           one_of("sim", "realtime"), "sim or realtime"),
     Param("control_period", 0.02, "s", "plant step = control period", positive, "> 0"),
@@ -213,8 +217,8 @@ class PlantSimulatorNode(Node):
         self.p = p = declare(self, PARAMS)
         if p["time_mode"] == "sim" and self.get_parameter("use_sim_time").value:
             raise ValueError("use_sim_time: the plant is the time master in sim mode; leave it false")
-        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
-        self.config = PlantConfig.from_yaml(config_path(p["plant_file"], DEFAULT_PLANT_FILE))
+        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], VEHICLE_FILE))
+        self.config = PlantConfig.from_yaml(config_path(p["plant_file"], PLANT_FILE))
         self.plant = TruthPlant(self.vehicle, self.config)
         self.speed_loop = SpeedController(self.vehicle, kp=p["speed_kp"], ki=p["speed_ki"])
         scenario = load_scenario(p["scenario"], speed=p["speed"] or None)

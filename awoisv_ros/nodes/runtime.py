@@ -7,6 +7,8 @@ SIGINT and SIGTERM are handled by rclpy (its handlers shut the context down and 
 ends); every node's `close()` then releases its resources (CAN bus, bag, simulation thread)
 before the node is destroyed, so a stopped process leaves no half-written bag and no open socket.
 A bad parameter or configuration ends the process with exit code 2 and a message naming it.
+Once every node is constructed the process logs `ready: <nodes>` (INFO), the start-up signal the
+install tests wait for. `-h`/`--help` before `--ros-args` prints the parameters and exits 0.
 """
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ import gc
 import importlib
 import os
 import sys
+from pathlib import Path
 
 import rclpy
 from rclpy.exceptions import ParameterException
@@ -63,6 +66,7 @@ def spin(names, args=None) -> int:
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
+        nodes[0].get_logger().info(f"ready: {' + '.join(names)}")
         gc.collect()
         gc.freeze()  # start-up objects out of the collector's way: shorter GC pauses in the 50 Hz loop
         while rclpy.ok():  # spin_once slices let Python run the SIGINT/SIGTERM handlers
@@ -82,10 +86,30 @@ def spin(names, args=None) -> int:
     return code
 
 
+def _wants_help(argv) -> bool:
+    """-h / --help among the arguments before --ros-args."""
+    split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    return any(a in ("-h", "--help") for a in argv[1:split])
+
+
+def node_help(name: str) -> str:
+    """--help text of a node: its parameter table (module PARAMS, or the module's node_help())."""
+    module = importlib.import_module(NODE_CLASSES[name].split(":")[0])
+    custom = getattr(module, "node_help", None)
+    if custom is not None:
+        return custom()
+    from .params import help_text
+    return help_text(name, module.PARAMS)
+
+
 def main_for(name: str):
     """Console-script entry point of one node."""
     def main(args=None) -> int:
-        return spin([name], sys.argv if args is None else args)
+        argv = sys.argv if args is None else args
+        if _wants_help(argv):
+            print(node_help(name))
+            return 0
+        return spin([name], argv)
     main.__name__ = f"main_{name}"
     return main
 
@@ -95,8 +119,13 @@ def compose_main(argv=None) -> int:
     argv = sys.argv if argv is None else argv
     split = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     names = argv[1:split]
+    usage = (f"usage: {Path(argv[0]).name} [-h] NODE [NODE...] [--ros-args ...]\n\n"
+             f"Run several awoisv_ros nodes in one process (one executor, intra-process topics).\n"
+             f"nodes: {', '.join(NODE_CLASSES)}; `NODE --help` lists a node's parameters.")
+    if _wants_help(argv):
+        print(usage)
+        return 0
     if not names:
-        print(f"usage: {argv[0]} NODE [NODE...] [--ros-args ...]; nodes: {', '.join(NODE_CLASSES)}",
-              file=sys.stderr)
+        print(usage, file=sys.stderr)
         return 2
     return spin(names, [argv[0], *argv[split:]])

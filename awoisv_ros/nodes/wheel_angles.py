@@ -13,7 +13,7 @@ import numpy as np
 from rclpy.node import Node
 
 from .. import kinematics
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
@@ -22,7 +22,8 @@ from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
 PARAMS = (
-    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
+          default_file="config/vehicle_4axle.yaml"),
     Param("control_period", 0.02, "s", "command period (watchdog time base)", positive, "> 0"),
     Param("angle_limit", math.pi / 2, "rad", "wheel angle range +-angle_limit (at most pi/2)",
           lambda x: 0 < x <= math.pi / 2, "in (0, pi/2]"),
@@ -40,7 +41,7 @@ class WheelAnglesNode(Node):
     def __init__(self, **kwargs):
         super().__init__("wheel_angles", **kwargs)
         self.p = p = declare(self, PARAMS)
-        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], VEHICLE_FILE))
         self.positions = self.vehicle.wheel_positions
         self.names = cv.wheel_joint_names(self.vehicle.n_axles)
         self.limit = min(p["angle_limit"], self.vehicle.steer_max)

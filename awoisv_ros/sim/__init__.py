@@ -1,7 +1,7 @@
 """Truth-plant simulation (ROS-free): the vehicle the controllers are tested against."""
-from .config import DEFAULT_PLANT_FILE, PlantConfig
+from .config import PlantConfig, default_plant_file
 from .plant import PlantState, TireForces, TruthPlant
 from .speed_control import SpeedController
 
-__all__ = ["DEFAULT_PLANT_FILE", "PlantConfig", "PlantState", "TireForces", "TruthPlant",
+__all__ = ["default_plant_file", "PlantConfig", "PlantState", "TireForces", "TruthPlant",
            "SpeedController"]

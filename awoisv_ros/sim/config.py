@@ -7,7 +7,9 @@ from pathlib import Path
 
 import yaml
 
-DEFAULT_PLANT_FILE = Path(__file__).resolve().parent.parent.parent / "config" / "plant.yaml"
+from ..resources import config_file
+
+PLANT_FILE = "plant.yaml"  # default plant configuration, found by resources.config_file
 MAX_DT = 0.002  # s, the plant must integrate at >= 500 Hz
 TIRE_MODELS = ("magic_formula", "fiala")
 
@@ -17,6 +19,11 @@ _NON_NEGATIVE = ("rolling_resistance", "low_speed_damping_lon", "low_speed_dampi
                  "noise_position", "noise_heading", "noise_sideslip", "noise_yaw_rate", "noise_speed",
                  "noise_wheel_angle", "noise_wheel_speed")
 
+
+
+def default_plant_file() -> Path:
+    """The default plant file where the package is installed (or in the source tree)."""
+    return config_file(PLANT_FILE)
 
 @dataclass(frozen=True)
 class PlantConfig:
@@ -107,9 +114,10 @@ class PlantConfig:
         return cls(**data)
 
     @classmethod
-    def from_yaml(cls, path: str | Path = DEFAULT_PLANT_FILE) -> "PlantConfig":
-        """Load a YAML file holding a top-level `plant:` mapping (or the bare mapping)."""
-        path = Path(path)
+    def from_yaml(cls, path: str | Path | None = None) -> "PlantConfig":
+        """Load a YAML file holding a top-level `plant:` mapping (or the bare mapping);
+        None: the default plant file (config/plant.yaml, see resources.py)."""
+        path = Path(path) if path is not None else default_plant_file()
         try:
             data = yaml.safe_load(path.read_text())
         except OSError as exc:

@@ -12,8 +12,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from ..sim import DEFAULT_PLANT_FILE, PlantConfig
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..resources import describe
+from ..sim import PlantConfig, default_plant_file
+from ..vehicle import VehicleParams, default_vehicle_file
 from . import report
 from .character import NEUTRAL_SLOPE
 from .figure_eight import figure_eight_steps, run_figure_eight
@@ -29,8 +30,10 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="awoisv-model-study", description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("results/model_study"), help="output directory")
     p.add_argument("--quick", action="store_true", help="reduced set for tests (a few seconds)")
-    p.add_argument("--vehicle", type=Path, default=DEFAULT_VEHICLE_FILE, help="vehicle YAML")
-    p.add_argument("--plant-config", type=Path, default=DEFAULT_PLANT_FILE, help="plant YAML")
+    p.add_argument("--vehicle", type=Path, default=None,
+                   help=f"vehicle YAML (default: {describe('config/vehicle_4axle.yaml')})")
+    p.add_argument("--plant-config", type=Path, default=None,
+                   help=f"plant YAML (default: {describe('config/plant.yaml')})")
     return p
 
 
@@ -123,8 +126,8 @@ def main(argv=None) -> int:
     report.write_csv(out / "steering_character.csv", report.LINE_COLUMNS, lines)
 
     summary = {
-        "settings": {"quick": args.quick, "vehicle": str(args.vehicle),
-                     "plant_config": str(args.plant_config), "figure_eight_loops": loops,
+        "settings": {"quick": args.quick, "vehicle": str(args.vehicle or default_vehicle_file()),
+                     "plant_config": str(args.plant_config or default_plant_file()), "figure_eight_loops": loops,
                      "neutral_slope_per_m_s": NEUTRAL_SLOPE,
                      "sweeps": {s.name: {"theta_R_deg": math.degrees(s.theta_R),
                                          "beta_R_deg": list(s.beta_R_deg), "speeds_m_s": list(s.speeds)}

@@ -95,7 +95,8 @@ def test_socketcan_rejects_non_can_interface_and_bad_names():
 
 
 @pytest.mark.skipif(
-    not HAVE_VCAN0, reason="no vcan0 on this machine; create it with: " + VCAN_SETUP
+    not HAVE_VCAN0, reason="no vcan0 on this machine (this kernel may lack the vcan module); create it "
+                           "with: sudo modprobe vcan && " + VCAN_SETUP + " (docs/can.md)"
 )
 def test_socketcan_vcan0_round_trip():
     with open_bus("socketcan", "vcan0") as tx, open_bus("socketcan", "vcan0") as rx:

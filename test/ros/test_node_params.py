@@ -10,7 +10,7 @@ pytest.importorskip("rclpy")
 from awoisv_ros.control import MpcConfig  # noqa: E402
 from awoisv_ros.nodes import (  # noqa: E402
     can_bridge, mpc_solver, path_preprocessor, plant_simulator, recorder, wheel_angles)
-from awoisv_ros.nodes.params import MPC_FILE, NODES_FILE  # noqa: E402
+from awoisv_ros.nodes.params import mpc_file, nodes_file  # noqa: E402
 from awoisv_ros.nodes.qos import TOPICS  # noqa: E402
 
 TABLES = {"path_preprocessor": path_preprocessor.PARAMS, "mpc_solver": mpc_solver.NODE_PARAMS,
@@ -26,7 +26,7 @@ def _same_type(value, default) -> bool:
 
 
 def test_nodes_yaml_lists_every_declared_parameter_with_its_type():
-    data = yaml.safe_load(NODES_FILE.read_text())
+    data = yaml.safe_load(nodes_file().read_text())
     assert set(data) == set(TABLES)
     for node, params in TABLES.items():
         values = data[node]["ros__parameters"]
@@ -37,7 +37,7 @@ def test_nodes_yaml_lists_every_declared_parameter_with_its_type():
 
 
 def test_nodes_yaml_comments_give_a_unit_for_every_parameter():
-    lines = NODES_FILE.read_text().splitlines()
+    lines = nodes_file().read_text().splitlines()
     for params in TABLES.values():
         for p in params:
             text = "\n".join(lines)
@@ -45,7 +45,7 @@ def test_nodes_yaml_comments_give_a_unit_for_every_parameter():
 
 
 def test_mpc_yaml_sets_only_declared_controller_parameters_with_their_types():
-    values = yaml.safe_load(MPC_FILE.read_text())["mpc_solver"]["ros__parameters"]
+    values = yaml.safe_load(mpc_file().read_text())["mpc_solver"]["ros__parameters"]
     declared = {p.name: p for p in mpc_solver.controller_params()}
     assert set(values) <= set(declared)
     for name, value in values.items():
