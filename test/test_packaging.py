@@ -74,7 +74,7 @@ def _requirement_names(path="requirements.txt") -> set[str]:
 def test_package_xml_declares_every_ros_package_the_code_imports():
     dists = importlib.metadata.packages_distributions()
     imported = _imported_top_level_modules()
-    ros = {m for m in imported if any(d.startswith("ros-jazzy-") for d in dists.get(m, []))} | (imported & ROS_ONLY)
+    ros = {m for m in imported if any(d.startswith("ros-") for d in dists.get(m, []))} | (imported & ROS_ONLY)
     assert {"rclpy", "trajectory_msgs", "builtin_interfaces", "rcl_interfaces", "ament_index_python",
             "launch", "launch_ros"} <= ros   # the scan sees them
     declared = {e.text.strip() for e in ET.parse(REPO / "package.xml").getroot().findall("exec_depend")}
@@ -88,7 +88,7 @@ def test_requirements_txt_covers_every_third_party_import():
     missing = {}
     for module in imported:
         names = {d.lower().replace("_", "-") for d in dists.get(module, [])}
-        if any(n.startswith("ros-jazzy-") for n in names):
+        if any(n.startswith("ros-") for n in names):
             continue   # message and client packages come with ros-jazzy-rclpy / -common-interfaces
         if not names & required:
             missing[module] = sorted(names)

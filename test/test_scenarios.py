@@ -146,6 +146,9 @@ def test_load_scenario_errors_inheritance_and_ament_prefix(tmp_path, monkeypatch
     (share / "custom.yaml").write_text(
         "name: custom\nspeed: 2.0\ninitial: {d: 0.5, e_psi_deg: 10.0}\n"
         "segments: [{type: straight, length: 10.0}]\n")
+    index = tmp_path / "prefix" / "share" / "ament_index" / "resource_index" / "packages"
+    index.mkdir(parents=True)
+    (index / "awoisv_ros").write_text("")   # the ament index entry colcon installs
     monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path / "prefix"))
     sc = load_scenario("custom")
     assert sc.nominal_duration == pytest.approx(5.0)
