@@ -14,6 +14,9 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements-test.txt
 	$(BIN)/python -m pip install --quiet --no-deps -e .
+	# wheels of the runtime dependencies for test/install (pip install of the package into a fresh
+	# venv inside the private network namespace, where no index is reachable)
+	$(BIN)/python -m pip download --quiet -d $(VENV)/wheelhouse -r requirements.txt setuptools wheel
 	touch $(STAMP)
 
 install: $(STAMP)

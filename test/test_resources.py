@@ -80,3 +80,16 @@ print("\\n".join(p for p in opened if p.endswith((".yaml", ".json")) and p.start
     proc = subprocess.run([sys.executable, "-c", code, str(REPO)], capture_output=True, text=True, timeout=300, cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.split() == []
+
+
+def test_tube_synthesis_never_overwrites_the_shipped_table_unless_asked(capsys):
+    from awoisv_ros.closed_loop import tube_synthesis
+    shipped = resources.tube_table_file()
+    before = shipped.read_bytes()
+    with pytest.raises(SystemExit) as exc:
+        tube_synthesis.main([])   # --out is required
+    assert exc.value.code == 2
+    with pytest.raises(SystemExit) as exc:
+        tube_synthesis.main(["--out", str(shipped)])
+    assert exc.value.code == 2 and "--overwrite-shipped" in capsys.readouterr().err
+    assert shipped.read_bytes() == before

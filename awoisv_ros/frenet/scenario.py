@@ -8,8 +8,8 @@ Scenario keys on top of the path keys of ReferencePath.from_mapping:
                                after time_factor (default 1.5) x the nominal travel time
   speed_sweep, controllers     lists the paper's experiment uses (metadata for the callers)
   extends                      inherit another scenario file's keys (see yaml_io)
-Names resolve in the package's config/scenarios (source tree), then the ament share directory of
-awoisv_ros (ament_index_python, if importable), then AMENT_PREFIX_PATH entries.
+Names resolve in config/scenarios where resources.py finds it: the ament share directory of a
+colcon install, the package data of a pip install, the source tree.
 """
 from __future__ import annotations
 
