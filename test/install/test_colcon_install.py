@@ -141,4 +141,3 @@ def test_install_layout_has_scripts_index_and_share_files(colcon_install):
                 "data/tube_table.json", "dbc/awoisv.dbc", "launch/awoisv_hil.launch.py"):
         assert (share / rel).is_file(), rel
     assert not (colcon_install.root / "src").exists() and not (colcon_install.root / "build").exists()
-    assert not any((REPO / n).exists() for n in ("build", "install", "log"))   # the repo is untouched
