@@ -47,6 +47,15 @@ ANGLE_SIGNAL_LIMIT_RAD = math.radians(_ANGLE_SIGNAL.maximum)
 ANGLE_RESOLUTION_RAD = math.radians(_ANGLE_SIGNAL.scale)
 """Angle LSB [rad] (0.01 deg)."""
 
+SPEED_REF_LIMIT_MPS = float(_SPEED_SIGNAL.maximum)
+"""Largest speed magnitude [m/s] DriveCmd.SpeedRef can carry (DBC range)."""
+
+ACCEL_LIMIT_MAX_MPS2 = float(_ACCEL_SIGNAL.maximum)
+"""Largest acceleration limit [m/s^2] DriveCmd.AccelLimit can carry (DBC range)."""
+
+COMMAND_IDS = frozenset((*(m.frame_id for m in _STEER_CMD), _DRIVE.frame_id))
+"""Frame IDs of the commands (SteerCmd_Axle1..8, DriveCmd)."""
+
 TRACKER_TX_IDS = frozenset(m.frame_id for m in DB.messages if TRACKER_NODE in m.senders)
 """Frame IDs sent by the path tracker (SteerCmd_Axle1..8, DriveCmd)."""
 
@@ -87,6 +96,11 @@ class ChecksumError(FrameError):
     """Checksum byte does not match the CRC of the frame."""
 
 
+class AuthenticationError(FrameError):
+    """The MAC of an authenticated (SecOC) command frame does not match: forged, replayed or
+    sent with another key."""
+
+
 class EcuState(enum.IntEnum):
     """ECU state as carried in EcuStatus.EcuState."""
 
@@ -94,6 +108,16 @@ class EcuState(enum.IntEnum):
     OK = 1
     SAFE_STOP = 2
     TIMEOUT_SAFE_STOP = 3
+    FAULT = 4
+
+
+class EcuFault(enum.IntEnum):
+    """Cause of a latched FAULT as carried in EcuStatus.FaultCode (NONE outside FAULT)."""
+
+    NONE = 0
+    STUCK_COUNTER = 1
+    SECOND_SENDER = 2
+    AUTHENTICATION = 3
 
 
 @dataclass(frozen=True)
@@ -135,6 +159,7 @@ class EcuStatus:
     """Decoded EcuStatus heartbeat; counts are frames (timeouts: events), saturating at 255."""
 
     state: EcuState
+    fault: EcuFault
     rejected_checksum: int
     rejected_counter: int
     rejected_malformed: int
@@ -283,7 +308,7 @@ def clamp_wheel_angles(
     return clamped, bool(np.any(clamped != angles))
 
 
-def _signal_values_in_range(spec, signals: dict) -> None:
+def signal_values_in_range(spec, signals: dict) -> None:
     for sig in spec.signals:
         value = signals[sig.name]
         half_lsb = 0.5 * sig.scale
@@ -324,6 +349,7 @@ def _drive_builder(s: dict) -> Frame:
 def _status_builder(s: dict) -> Frame:
     return EcuStatus(
         EcuState(int(s["EcuState"])),
+        EcuFault(int(s["FaultCode"])),
         int(s["RejChecksum"]),
         int(s["RejCounter"]),
         int(s["RejMalformed"]),
@@ -368,8 +394,13 @@ def decode_frame(msg: can.Message) -> Frame:
         raise ChecksumError(
             f"{spec.name}: checksum 0x{signals['Checksum']:02X}, expected 0x{expected:02X}"
         )
-    _signal_values_in_range(spec, signals)
+    signal_values_in_range(spec, signals)
     return _BUILDERS[spec.frame_id](signals)
+
+
+def build_frame(frame_id: int, signals: dict) -> Frame:
+    """Typed frame of a known ID from its decoded signal values (no checks)."""
+    return _BUILDERS[frame_id](signals)
 
 
 def decode_feedback(msg: can.Message) -> AxleSteerFeedback:
@@ -384,12 +415,17 @@ class AwoisvCodec:
     """Frame encoder for an n-axle vehicle, keeping one 4-bit rolling counter per frame ID.
 
     Every encode method validates all its inputs before touching a counter, so a
-    ValueError leaves the counters unchanged and yields no frame.
+    ValueError leaves the counters unchanged and yields no frame. With `security` (a
+    msg_bridge.secoc.SecOc) the command frames take the authenticated layout of
+    awoisv_secoc.dbc (freshness value and MAC instead of counter and checksum).
     """
 
-    def __init__(self, n_axles: int = 4, max_steer_rad: float = DEFAULT_MAX_STEER_RAD):
+    def __init__(
+        self, n_axles: int = 4, max_steer_rad: float = DEFAULT_MAX_STEER_RAD, security=None
+    ):
         self.n_axles = check_n_axles(n_axles)
         self.max_steer_rad = check_max_steer(max_steer_rad)
+        self.security = security
         self._counters: dict[int, int] = {}
 
     def next_counter(self, frame_id: int) -> int:
@@ -398,6 +434,13 @@ class AwoisvCodec:
 
     def _frame(self, spec, signals: dict) -> can.Message:
         frame_id = spec.frame_id
+        if self.security is not None and frame_id in COMMAND_IDS:
+            return can.Message(
+                arbitration_id=frame_id,
+                is_extended_id=False,
+                dlc=FRAME_LENGTH,
+                data=self.security.protect(frame_id, signals),
+            )
         counter = self.next_counter(frame_id)
         values = {**signals, "Counter": counter, "Checksum": 0}
         # Every signal value was range-checked by the encode_* method: cantools' own check
@@ -493,6 +536,7 @@ class AwoisvCodec:
         self,
         state: EcuState,
         *,
+        fault: EcuFault = EcuFault.NONE,
         rejected_checksum: int = 0,
         rejected_counter: int = 0,
         rejected_malformed: int = 0,
@@ -504,10 +548,15 @@ class AwoisvCodec:
             state = EcuState(state)
         except ValueError:
             raise ValueError(f"state: {state!r} is not an EcuState") from None
+        try:
+            fault = EcuFault(fault)
+        except ValueError:
+            raise ValueError(f"fault: {fault!r} is not an EcuFault") from None
         return self._frame(
             _STATUS,
             {
                 "EcuState": int(state),
+                "FaultCode": int(fault),
                 "RejChecksum": _check_count("rejected_checksum", rejected_checksum),
                 "RejCounter": _check_count("rejected_counter", rejected_counter),
                 "RejMalformed": _check_count("rejected_malformed", rejected_malformed),

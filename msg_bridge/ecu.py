@@ -1,18 +1,26 @@
 """Receiving (ECU) side of the AWOISV link and a sender helper; no ROS dependency.
 
-Counter rule (per frame ID): the first frame of an ID, at start and after a timeout, is
-accepted with any counter value. After that a frame is accepted only if its counter is the
-previous one + 1 (mod 16). A repeat (same counter) or a jump is counted as bad_counter and
-dropped; the received value becomes the new reference, so after a jump the next frame in
-sequence is accepted again (one lost frame thus costs its ID two cycles).
+Counter rule (per frame ID): the first frame of an ID after start is accepted with any
+counter value. After that a frame is accepted only if its counter is the previous one + 1
+(mod 16; with SecOC the 8-bit freshness, mod 256). A repeat (same counter) or a jump is
+counted as bad_counter and dropped; the received value becomes the new reference, so after a
+jump the next frame in sequence is accepted again (one lost frame costs its ID two cycles).
+The references are kept through a timeout: a silent sender is not trusted again on its first
+frame.
+
+Faults (latched in state FAULT until reset() or a restart, safe command): the same counter
+on `timeout_periods` consecutive frames of one ID (STUCK_COUNTER, a frozen or replaying
+sender); one counter value with two different payloads, or a counter jump less than half a
+period after the previous frame of its ID (SECOND_SENDER, two senders on one ID); a MAC
+failure with SecOC (AUTHENTICATION).
 
 A wheel-angle set is committed only when all N SteerCmd_Axle frames carrying the same
 counter value have been accepted within timeout_periods * period_s (the sender sends every
 axle frame every cycle, so their counters run in step). The ECU is fresh while both the
 last committed set and the last accepted DriveCmd are at most timeout_periods * period_s
-old; otherwise it enters TIMEOUT_SAFE_STOP, holds the last committed angles and demands
-standstill. It leaves that state as soon as both are fresh again: OK, or SAFE_STOP while
-the last DriveCmd requests a safe stop.
+old; otherwise it enters TIMEOUT_SAFE_STOP, holds the angles it had and demands standstill.
+It re-arms (OK, or SAFE_STOP while the last DriveCmd requests a safe stop) only after
+`rearm_cycles` consecutive complete cycles without a counter error.
 """
 
 from __future__ import annotations
@@ -27,39 +35,46 @@ import numpy as np
 
 from .codec import (
     ANGLE_TOLERANCE_RAD,
+    COMMAND_IDS,
     COUNTER_MODULO,
     DEFAULT_MAX_STEER_RAD,
     ECU_TX_IDS,
+    AuthenticationError,
     AwoisvCodec,
     AxleSteerCommand,
     ChecksumError,
     DriveCommand,
+    EcuFault,
     EcuState,
     MalformedFrameError,
     UnknownFrameError,
+    build_frame,
     check_max_steer,
     check_n_axles,
     decode_frame,
 )
 
 _TIME_TOLERANCE_S = 1e-9  # float round-off allowed on the timeout boundary
+_SECOC_COUNTER_MODULO = 256  # the SecOC frames' 8-bit truncated freshness value
 
 
 @dataclass
 class EcuCounters:
-    """Frame counts since construction and entries into TIMEOUT_SAFE_STOP (timeouts).
+    """Frame counts since construction; timeouts and second_sender count events.
 
-    Every fed frame is counted in exactly one of the first seven fields.
+    Every fed frame is counted in exactly one of the first eight fields.
     """
 
     accepted: int = 0
     bad_checksum: int = 0
+    bad_mac: int = 0
     bad_counter: int = 0
     unknown_id: int = 0
     malformed: int = 0
     out_of_range: int = 0
     own_id_ignored: int = 0
     timeouts: int = 0
+    second_sender: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,14 +101,23 @@ def _positive(field: str, value) -> float:
     return x
 
 
+def _count(field: str, value, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ValueError(f"{field}: expected an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
 class SteeringEcu:
     """ECU model fed with received frames and monotonic timestamps t [s].
 
     Never raises on a bad frame: it is counted in `counters` and dropped.
 
     period_s: command period [s]; timeout_periods: allowed age of the last complete command,
-    in periods; max_steer_rad: steering limit [rad] beyond which a command is rejected
-    (out_of_range); safe_decel_mps2: deceleration [m/s^2] demanded in a safe stop.
+    in periods; rearm_cycles: consecutive complete cycles [cycles] needed to leave
+    TIMEOUT_SAFE_STOP; max_steer_rad: steering limit [rad] beyond which a command is rejected
+    (out_of_range); safe_decel_mps2: deceleration [m/s^2] of a safe stop and the least one used
+    to stop on DriveEnable = 0 or SpeedRef = 0; security: a msg_bridge.secoc.SecOc for
+    authenticated command frames (awoisv_secoc.dbc), None for awoisv.dbc.
     """
 
     def __init__(
@@ -102,38 +126,51 @@ class SteeringEcu:
         period_s: float = 0.02,
         timeout_periods: int = 3,
         *,
+        rearm_cycles: int = 5,
         max_steer_rad: float = DEFAULT_MAX_STEER_RAD,
         safe_decel_mps2: float = 2.0,
+        security=None,
     ):
         self.n_axles = check_n_axles(n_axles)
         self.period_s = _positive("period_s", period_s)
-        if (
-            isinstance(timeout_periods, bool)
-            or not isinstance(timeout_periods, numbers.Integral)
-            or timeout_periods < 1
-        ):
-            raise ValueError(f"timeout_periods: expected an integer >= 1, got {timeout_periods!r}")
-        self.timeout_periods = int(timeout_periods)
+        self.timeout_periods = _count("timeout_periods", timeout_periods, 1)
         self.timeout_s = self.timeout_periods * self.period_s
+        self.rearm_cycles = _count("rearm_cycles", rearm_cycles, 1)
         self.max_steer_rad = check_max_steer(max_steer_rad)
         self.safe_decel_mps2 = _positive("safe_decel_mps2", safe_decel_mps2)
+        self.security = security
+        self._modulo = COUNTER_MODULO if security is None else _SECOC_COUNTER_MODULO
         self._codec = AwoisvCodec(self.n_axles)
         self._counters = EcuCounters()
-        self._state = EcuState.WAITING
         self._t: float | None = None
-        self._last_counter: dict[int, int] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        """Explicit reset (as a restart): clears a latched fault and all references -> WAITING."""
+        self._state = EcuState.WAITING
+        self._fault = EcuFault.NONE
+        self._last: dict[int, tuple[int, float, bytes]] = {}  # id -> (counter, t [s], data)
+        self._repeats: dict[int, int] = {}  # id -> consecutive repeats of its counter
         self._pending: dict[int, tuple[float, float]] = {}  # axle -> (left, right) [rad]
         self._pending_counter = 0
         self._pending_since = 0.0
         self._wheel_angles: np.ndarray | None = None
+        self._held: np.ndarray | None = None  # angles held in TIMEOUT_SAFE_STOP / FAULT
         self._drive: DriveCommand | None = None
         self._last_set_t: float | None = None
         self._last_drive_t: float | None = None
+        self._set_since_drive = False
+        self._run = 0  # consecutive complete cycles without a counter error
 
     @property
     def state(self) -> EcuState:
         """State as of the last feed/poll."""
         return self._state
+
+    @property
+    def fault(self) -> EcuFault:
+        """Latched fault (NONE unless the state is FAULT)."""
+        return self._fault
 
     @property
     def wheel_angles(self) -> np.ndarray | None:
@@ -147,7 +184,7 @@ class SteeringEcu:
 
     @property
     def counters(self) -> EcuCounters:
-        """Snapshot of the frame and timeout counters."""
+        """Snapshot of the frame, timeout and second-sender counters."""
         return dataclasses.replace(self._counters)
 
     def feed(self, msg: can.Message, t: float) -> bool:
@@ -164,22 +201,31 @@ class SteeringEcu:
 
     def safe_command(self) -> EcuCommand:
         """Held wheel angles, speed reference 0, safe deceleration, safe-stop flag set."""
-        return EcuCommand(self._wheel_angles, 0.0, self.safe_decel_mps2, True)
+        held = self._held if self._state in (EcuState.TIMEOUT_SAFE_STOP, EcuState.FAULT) else None
+        return EcuCommand(
+            held if held is not None else self._wheel_angles, 0.0, self.safe_decel_mps2, True
+        )
 
     def command(self) -> EcuCommand:
-        """Command to actuate now: the latest accepted one in OK, else safe_command()."""
+        """Command to actuate now: the latest accepted one in OK, else safe_command().
+
+        DriveEnable = 0 and SpeedRef = 0 stop the vehicle at least at safe_decel_mps2.
+        """
         if self._state is not EcuState.OK:
             return self.safe_command()
         drive = self._drive
-        speed = drive.speed_mps if drive.drive_enable else 0.0
-        return EcuCommand(self._wheel_angles, speed, drive.accel_limit_mps2, False)
+        if drive.drive_enable and drive.speed_mps != 0.0:
+            return EcuCommand(self._wheel_angles, drive.speed_mps, drive.accel_limit_mps2, False)
+        decel = max(drive.accel_limit_mps2, self.safe_decel_mps2)
+        return EcuCommand(self._wheel_angles, 0.0, decel, False)
 
     def status_message(self) -> can.Message:
-        """EcuStatus heartbeat frame for the current state and counters."""
+        """EcuStatus heartbeat frame for the current state, fault and counters."""
         c = self._counters
         return self._codec.encode_status(
             self._state,
-            rejected_checksum=c.bad_checksum,
+            fault=self._fault,
+            rejected_checksum=c.bad_checksum + c.bad_mac,
             rejected_counter=c.bad_counter,
             rejected_malformed=c.malformed + c.out_of_range,
             rejected_unknown=c.unknown_id,
@@ -208,14 +254,32 @@ class SteeringEcu:
             and t - self._last_drive_t <= self.timeout_s + _TIME_TOLERANCE_S
         )
 
+    def _latch(self, fault: EcuFault) -> None:
+        if self._fault is EcuFault.NONE:
+            self._fault = fault
+            if self._state is not EcuState.TIMEOUT_SAFE_STOP:
+                self._held = self._wheel_angles
+            self._state = EcuState.FAULT
+
     def _update_state(self, t: float) -> None:
-        if self._fresh(t):
+        if self._fault is not EcuFault.NONE:
+            self._state = EcuState.FAULT
+        elif self._fresh(t):
+            if self._state is EcuState.TIMEOUT_SAFE_STOP and self._run < self.rearm_cycles:
+                return
             self._state = EcuState.SAFE_STOP if self._drive.safe_stop else EcuState.OK
         elif self._state in (EcuState.OK, EcuState.SAFE_STOP):
             self._state = EcuState.TIMEOUT_SAFE_STOP
             self._counters.timeouts += 1
-            self._last_counter.clear()
+            self._held = self._wheel_angles
             self._pending = {}
+            self._run = 0
+
+    def _decode(self, msg: can.Message):
+        if self.security is not None and msg.arbitration_id in COMMAND_IDS:
+            signals, _ = self.security.verify(msg)
+            return build_frame(msg.arbitration_id, signals)
+        return decode_frame(msg)
 
     def _handle(self, msg: can.Message, t: float) -> bool:
         c = self._counters
@@ -227,7 +291,7 @@ class SteeringEcu:
             c.own_id_ignored += 1
             return False
         try:
-            frame = decode_frame(msg)
+            frame = self._decode(msg)
         except ChecksumError:
             c.bad_checksum += 1
             return False
@@ -237,12 +301,17 @@ class SteeringEcu:
         except MalformedFrameError:
             c.malformed += 1
             return False
+        except AuthenticationError:
+            c.bad_mac += 1
+            self._latch(EcuFault.AUTHENTICATION)
+            return False
         is_axle = isinstance(frame, AxleSteerCommand) and frame.axle <= self.n_axles
         if not (is_axle or isinstance(frame, DriveCommand)):
             c.unknown_id += 1  # SteerCmd for an axle this vehicle does not have
             return False
-        if not self._counter_in_sequence(msg.arbitration_id, frame.counter):
+        if not self._counter_in_sequence(msg.arbitration_id, frame.counter, bytes(msg.data), t):
             c.bad_counter += 1
+            self._run = 0
             return False
         if is_axle:
             if (
@@ -253,15 +322,47 @@ class SteeringEcu:
                 return False
             self._add_axle(frame, t)
         else:
-            self._drive = frame
-            self._last_drive_t = t
+            if frame.drive_enable and not frame.safe_stop and frame.accel_limit_mps2 <= 0.0:
+                c.out_of_range += 1  # an enabled drive that could never reach SpeedRef
+                return False
+            self._add_drive(frame, t)
         c.accepted += 1
         return True
 
-    def _counter_in_sequence(self, frame_id: int, counter: int) -> bool:
-        previous = self._last_counter.get(frame_id)
-        self._last_counter[frame_id] = counter
-        return previous is None or counter == (previous + 1) % COUNTER_MODULO
+    def _counter_in_sequence(self, frame_id: int, counter: int, data: bytes, t: float) -> bool:
+        """Counter rule; latches STUCK_COUNTER or SECOND_SENDER (see the module docstring)."""
+        previous = self._last.get(frame_id)
+        self._last[frame_id] = (counter, t, data)
+        if previous is None or counter == (previous[0] + 1) % self._modulo:
+            self._repeats[frame_id] = 0
+            return True
+        prev_counter, prev_t, prev_data = previous
+        if counter == prev_counter and data != prev_data:
+            self._second_sender()
+        elif counter != prev_counter and t - prev_t < 0.5 * self.period_s:
+            self._second_sender()
+        elif counter == prev_counter:
+            self._repeats[frame_id] = self._repeats.get(frame_id, 0) + 1
+            if self._repeats[frame_id] >= self.timeout_periods:
+                self._latch(EcuFault.STUCK_COUNTER)
+        return False
+
+    def _second_sender(self) -> None:
+        self._counters.second_sender += 1
+        self._latch(EcuFault.SECOND_SENDER)
+
+    def _add_drive(self, frame: DriveCommand, t: float) -> None:
+        gap_ok = (
+            self._last_drive_t is not None
+            and t - self._last_drive_t <= self.timeout_s + _TIME_TOLERANCE_S
+        )
+        if self._set_since_drive:
+            self._run = self._run + 1 if gap_ok else 1
+        else:
+            self._run = 0
+        self._set_since_drive = False
+        self._drive = frame
+        self._last_drive_t = t
 
     def _add_axle(self, frame: AxleSteerCommand, t: float) -> None:
         stale = t - self._pending_since > self.timeout_s + _TIME_TOLERANCE_S
@@ -277,13 +378,15 @@ class SteeringEcu:
             angles.setflags(write=False)
             self._wheel_angles = angles
             self._last_set_t = t
+            self._set_since_drive = True
             self._pending = {}
 
 
 class SteeringCommandSender:
     """Encodes one control cycle (SteerCmd_Axle1..N, then DriveCmd) and sends it on a bus.
 
-    send_timeout_s [s] bounds each bus.send so a full TX queue cannot hang the caller.
+    send_timeout_s [s] bounds each bus.send so a full TX queue cannot hang the caller;
+    security: a msg_bridge.secoc.SecOc for authenticated command frames (None: awoisv.dbc).
     """
 
     def __init__(
@@ -293,9 +396,10 @@ class SteeringCommandSender:
         *,
         max_steer_rad: float = DEFAULT_MAX_STEER_RAD,
         send_timeout_s: float = 0.01,
+        security=None,
     ):
         self.bus = bus
-        self.codec = AwoisvCodec(n_axles, max_steer_rad)
+        self.codec = AwoisvCodec(n_axles, max_steer_rad, security)
         self.send_timeout_s = _positive("send_timeout_s", send_timeout_s)
 
     def send(

@@ -15,6 +15,7 @@ from msg_bridge.bus import open_bus
 from msg_bridge.codec import (
     ANGLE_RESOLUTION_RAD,
     AwoisvCodec,
+    EcuFault,
     EcuState,
     decode_frame,
     frame_checksum,
@@ -55,6 +56,7 @@ def _total_fed(c):
     return (
         c.accepted
         + c.bad_checksum
+        + c.bad_mac
         + c.bad_counter
         + c.unknown_id
         + c.malformed
@@ -322,23 +324,141 @@ def test_timeout_is_detected_by_feed_as_well_as_poll():
     assert ecu.state is EcuState.TIMEOUT_SAFE_STOP
 
 
-def test_recovers_after_timeout():
-    ecu, enc = SteeringEcu(N), AwoisvCodec(N)
+def test_recovers_after_timeout_only_after_rearm_cycles():
+    ecu, enc = SteeringEcu(N, rearm_cycles=5), AwoisvCodec(N)
     t = _run(ecu, enc, 0.0, 3)
     assert ecu.poll(t + 5 * T) is EcuState.TIMEOUT_SAFE_STOP
     restarted = AwoisvCodec(N)  # sender restarted: counters back at 0 (a jump for the ECU)
     new_angles = ANGLES * 0.5
     t = t + 6 * T
-    _feed_all(ecu, _cycle(restarted, new_angles, speed=1.0)[:N], t)
-    assert ecu.state is EcuState.TIMEOUT_SAFE_STOP  # steering back, drive still missing
-    ecu.feed(restarted.encode_drive(1.0, 1.0), t)
-    assert ecu.state is EcuState.OK
+    # the first cycle is a counter jump (references survive the timeout): all dropped
+    assert _feed_all(ecu, _cycle(restarted, new_angles, speed=1.0), t) == [False] * (N + 1)
+    for k in range(1, 6):
+        assert ecu.state is EcuState.TIMEOUT_SAFE_STOP, k
+        cmd = ecu.command()  # not re-armed: the held angles and a stop, not the new command
+        np.testing.assert_allclose(cmd.wheel_angles, ANGLES, atol=TOL)
+        assert (cmd.speed_mps, cmd.safe_stop) == (0.0, True)
+        assert all(_feed_all(ecu, _cycle(restarted, new_angles, speed=1.0), t + k * T))
+    assert ecu.state is EcuState.OK  # 5 consecutive complete cycles
     np.testing.assert_allclose(ecu.command().wheel_angles, new_angles, atol=TOL)
     assert ecu.command().speed_mps == pytest.approx(1.0)
     c = ecu.counters
-    assert c.bad_counter == 0 and c.timeouts == 1
-    _run(ecu, restarted, t + T, 5, new_angles)
-    assert ecu.state is EcuState.OK and ecu.counters.bad_counter == 0
+    assert c.bad_counter == N + 1 and c.timeouts == 1
+
+
+def test_counter_error_restarts_the_rearm_run():
+    ecu, enc = SteeringEcu(N, rearm_cycles=3), AwoisvCodec(N)
+    t = _run(ecu, enc, 0.0, 2)
+    t += 5 * T
+    assert ecu.poll(t) is EcuState.TIMEOUT_SAFE_STOP
+    t = _run(ecu, enc, t, 2)
+    _cycle(enc)  # one cycle lost: the next one is a jump and restarts the run
+    _feed_all(ecu, _cycle(enc), t + T)
+    t = _run(ecu, enc, t + 2 * T, 2)
+    assert ecu.state is EcuState.TIMEOUT_SAFE_STOP
+    _run(ecu, enc, t, 1)
+    assert ecu.state is EcuState.OK
+
+
+def test_frozen_sender_is_not_accepted_after_timeouts_and_latches_a_fault():
+    """Issue 11 item 4: a sender repeating one cycle was accepted again after every timeout."""
+    ecu, enc = SteeringEcu(N), AwoisvCodec(N)
+    t = _run(ecu, enc, 0.0, 2, speed=5.0)
+    frozen = _cycle(enc, speed=5.0)
+    commanded = []
+    for k in range(200):  # the same frames every period for 4 s
+        _feed_all(ecu, frozen, t + k * T)
+        commanded.append(ecu.command().speed_mps)
+    assert commanded.count(5.0) <= 3  # the first copy plus the timeout window, never again
+    assert ecu.state is EcuState.FAULT and ecu.fault is EcuFault.STUCK_COUNTER
+    assert ecu.command().safe_stop and ecu.command().speed_mps == 0.0
+    status = decode_frame(ecu.status_message())
+    assert (status.state, status.fault) == (EcuState.FAULT, EcuFault.STUCK_COUNTER)
+    # the fault latches: a good sender does not clear it, reset() does
+    t = _run_unchecked(ecu, AwoisvCodec(N), t + 200 * T, 10)
+    assert ecu.state is EcuState.FAULT
+    ecu.reset()
+    assert ecu.state is EcuState.WAITING and ecu.fault is EcuFault.NONE
+    _run(ecu, AwoisvCodec(N), t, 1)
+    assert ecu.state is EcuState.OK
+
+
+def _run_unchecked(ecu, enc, t0, cycles):
+    t = t0
+    for _ in range(cycles):
+        _feed_all(ecu, _cycle(enc), t)
+        t += T
+    return t
+
+
+def test_second_sender_with_the_next_counter_latches_a_fault():
+    """Issue 11 item 8: a second sender sending counter+1 right after ours won every period."""
+    ecu, ours, theirs = SteeringEcu(N), AwoisvCodec(N), AwoisvCodec(N)
+    t = _run(ecu, ours, 0.0, 3)
+    for _ in range(3):
+        _cycle(theirs)  # the attacker's counters run one ahead of ours
+    for k in range(10):
+        _feed_all(ecu, _cycle(ours), t + k * T)
+        _feed_all(ecu, _cycle(theirs, -ANGLES, speed=9.0), t + k * T + 0.001)
+        if ecu.state is EcuState.FAULT:
+            break
+    assert k <= 1 and ecu.fault is EcuFault.SECOND_SENDER
+    assert ecu.counters.second_sender >= 1
+    cmd = ecu.command()
+    assert cmd.safe_stop and cmd.speed_mps == 0.0
+
+
+def test_second_sender_with_its_own_counters_latches_a_fault():
+    ecu, ours, theirs = SteeringEcu(N), AwoisvCodec(N), AwoisvCodec(N)
+    t = _run(ecu, ours, 0.0, 3)
+    for _ in range(9):
+        _cycle(theirs)
+    _feed_all(ecu, _cycle(theirs, -ANGLES, speed=9.0), t - T + 0.002)  # same period as ours
+    assert ecu.state is EcuState.FAULT and ecu.fault is EcuFault.SECOND_SENDER
+
+
+def test_takeover_after_a_timeout_needs_rearm_cycles():
+    """Issue 11 item 8: after a timeout the first frame of another sender was accepted."""
+    ecu, ours, theirs = SteeringEcu(N), AwoisvCodec(N), AwoisvCodec(N)
+    t = _run(ecu, ours, 0.0, 3)
+    for _ in range(11):
+        _cycle(theirs)
+    t += 5 * T
+    assert ecu.poll(t) is EcuState.TIMEOUT_SAFE_STOP
+    _feed_all(ecu, _cycle(theirs, -ANGLES, speed=9.0), t)
+    assert ecu.state is EcuState.TIMEOUT_SAFE_STOP and ecu.command().speed_mps == 0.0
+
+
+def test_one_repeat_is_dropped_but_no_fault():
+    ecu, enc = SteeringEcu(N), AwoisvCodec(N)
+    t = _run(ecu, enc, 0.0, 1)
+    frames = _cycle(enc)
+    _feed_all(ecu, frames, t)
+    _feed_all(ecu, frames, t + 0.6 * T)  # duplicated delivery of one cycle
+    _run(ecu, enc, t + T, 3)
+    assert ecu.state is EcuState.OK and ecu.fault is EcuFault.NONE
+
+
+def test_disabled_drive_and_zero_speed_stop_whatever_the_accel_limit():
+    """Issue 11 item 5: AccelLimit 0 made DriveEnable = 0 and SpeedRef = 0 ineffective."""
+    ecu, enc = SteeringEcu(N, safe_decel_mps2=2.5), AwoisvCodec(N)
+    t = _run(ecu, enc, 0.0, 1, speed=5.0, accel=0.0, drive_enable=False)
+    cmd = ecu.command()
+    assert (cmd.speed_mps, cmd.accel_limit_mps2) == (0.0, 2.5)
+    t = _run(ecu, enc, t, 1, speed=0.0, accel=0.5)
+    assert ecu.command().accel_limit_mps2 == 2.5
+    _run(ecu, enc, t, 1, speed=0.0, accel=4.0)
+    assert ecu.command().accel_limit_mps2 == 4.0
+
+
+def test_enabled_drive_with_zero_accel_limit_is_rejected():
+    ecu, enc = SteeringEcu(N), AwoisvCodec(N)
+    t = _run(ecu, enc, 0.0, 1, speed=3.0)
+    for k in range(4):
+        frames = _cycle(enc, speed=5.0, accel=0.0)
+        assert _feed_all(ecu, frames, t + k * T) == [True] * N + [False]
+    assert ecu.counters.out_of_range == 4
+    assert ecu.state is EcuState.TIMEOUT_SAFE_STOP and ecu.command().speed_mps == 0.0
 
 
 def test_status_message_reports_state_and_counts():
@@ -375,6 +495,7 @@ def test_time_must_be_monotonic_and_finite():
         ({"period_s": float("inf")}, "period_s"),
         ({"timeout_periods": 0}, "timeout_periods"),
         ({"timeout_periods": 2.5}, "timeout_periods"),
+        ({"rearm_cycles": 0}, "rearm_cycles"),
         ({"safe_decel_mps2": -1.0}, "safe_decel_mps2"),
         ({"max_steer_rad": 3.0}, "max_steer_rad"),
     ],
