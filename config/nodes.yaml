@@ -42,7 +42,10 @@ can_bridge:
     can_bitrate: 500000                      # [bit/s] nominal bit rate
     control_period: 0.02                     # [s] command period (watchdog time base)
     watchdog_periods: 3                      # [periods] commands older than this -> SafeStopReq + ERROR
-    safe_deceleration: 2.0                   # [m/s^2] AccelLimit sent with a bridge-initiated safe stop
+    safe_deceleration: 2.0                   # [m/s^2] AccelLimit sent with a bridge-initiated safe stop, in (0, 10] (DBC AccelLimit range)
+    can_security: none                       # [-] command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)
+    can_key_file: ""                         # [-] AES-128 key file (32 hex digits) for can_security secoc
+    max_rx_frames: 64                        # [frames] bus frames read per period at most (a flood beyond is reported)
     send_timeout: 0.01                       # [s] bound on each bus.send
     stats_file: ""                           # [-] write latency samples (JSON) here at shutdown ('' = off)
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
@@ -60,6 +63,9 @@ plant_simulator:
     can_bitrate: 500000                      # [bit/s] nominal bit rate
     ecu_timeout_periods: 3                   # [periods] ECU timeout: no complete command for this long -> safe state
     ecu_safe_deceleration: 2.0               # [m/s^2] deceleration of the ECU safe state
+    ecu_rearm_cycles: 5                      # [cycles] ECU: consecutive complete cycles needed to leave a timeout
+    can_security: none                       # [-] command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)
+    can_key_file: ""                         # [-] AES-128 key file (32 hex digits) for can_security secoc
     status_period: 0.1                       # [s] EcuStatus heartbeat period on the bus
     # [s (wall)] sim mode: wait this long for a period's command, then count the period as dropped
     lockstep_timeout: 0.5

@@ -277,8 +277,8 @@ class SteeringEcu:
 
     def _decode(self, msg: can.Message):
         if self.security is not None and msg.arbitration_id in COMMAND_IDS:
-            signals, _ = self.security.verify(msg)
-            return build_frame(msg.arbitration_id, signals)
+            signals, _ = self.security.verify(msg)  # the truncated freshness is the counter
+            return build_frame(msg.arbitration_id, {**signals, "Counter": signals["Freshness"]})
         return decode_frame(msg)
 
     def _handle(self, msg: can.Message, t: float) -> bool:

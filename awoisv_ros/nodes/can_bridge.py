@@ -3,8 +3,12 @@
 Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd) with the
 latest speed command; a speed command older than the watchdog window, or no wheel command for
 `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
-diagnostic) until commands return. ECU heartbeats (EcuStatus) read back from the bus are
-reported on /diagnostics. In real-time mode the bridge records the latency from the command's
+diagnostic) until commands return. A command the DBC cannot carry (speed beyond SpeedRef's
+range, an acceleration limit beyond AccelLimit's or <= 0 with the drive enabled, angles beyond
+the steering limit) is replaced by a SafeStopReq cycle with the held angles (ERROR diagnostic),
+at the same rate. ECU heartbeats (EcuStatus) read back from the bus are reported on
+/diagnostics; at most `max_rx_frames` frames are read per period, so a bus flood cannot starve
+the command cycle (the flood is reported). In real-time mode the bridge records the latency from the command's
 stamp (the odometry stamp it was computed from) to the end of the DriveCmd send.
 """
 from __future__ import annotations
@@ -17,8 +21,10 @@ import can
 import numpy as np
 from rclpy.node import Node
 
-from msg_bridge import TRACKER_TX_IDS, EcuStatus, FrameError, SteeringCommandSender, decode_frame, open_bus
+from msg_bridge import (ACCEL_LIMIT_MAX_MPS2, ECU_TX_IDS, EcuStatus, FrameError, SteeringCommandSender,
+                        clamp_wheel_angles, decode_frame, open_bus)
 from msg_bridge.bus import SUPPORTED_INTERFACES
+from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
 from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
@@ -37,6 +43,11 @@ PARAMS = (
     Param("control_period", 0.02, "s", "command period (watchdog time base)", positive, "> 0"),
     Param("watchdog_periods", 3, "periods", "commands older than this -> SafeStopReq + ERROR", positive, "> 0"),
     Param("safe_deceleration", 2.0, "m/s^2", "AccelLimit sent with a bridge-initiated safe stop",
+          lambda x: 0 < x <= ACCEL_LIMIT_MAX_MPS2, f"in (0, {ACCEL_LIMIT_MAX_MPS2:g}] (DBC AccelLimit range)"),
+    Param("can_security", "none", "-", "command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)",
+          one_of(*SECURITY_MODES), " | ".join(SECURITY_MODES)),
+    Param("can_key_file", "", "-", "AES-128 key file (32 hex digits) for can_security secoc"),
+    Param("max_rx_frames", 64, "frames", "bus frames read per period at most (a flood beyond is reported)",
           positive, "> 0"),
     Param("send_timeout", 0.01, "s", "bound on each bus.send", positive, "> 0"),
     Param("stats_file", "", "-", "write latency samples (JSON) here at shutdown ('' = off)"),
@@ -50,14 +61,22 @@ class CanBridgeNode(Node):
         self.p = p = declare(self, PARAMS)
         vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
         self.names = cv.wheel_joint_names(vehicle.n_axles)
-        self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+        security = security_from_params(p["can_security"], p["can_key_file"])
+        self.steer_max = vehicle.steer_max
+        # socketcan filters in the kernel: only the ECU's IDs reach Python
+        filters = ([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in sorted(ECU_TX_IDS)]
+                   if p["can_interface"] == "socketcan" else None)
+        self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"], can_filters=filters)
         self.sender = SteeringCommandSender(self.bus, vehicle.n_axles, max_steer_rad=vehicle.steer_max,
-                                            send_timeout_s=p["send_timeout"])
+                                            send_timeout_s=p["send_timeout"], security=security)
         self.timeout_ns = int(p["watchdog_periods"] * p["control_period"] * 1e9)
         self.sim_time = self.get_parameter("use_sim_time").value
         self.speed = None           # (stamp_ns, SpeedCommand)
         self.last_angles: np.ndarray | None = None
-        self.cycles = self.safe_cycles = self.send_errors = 0
+        self.cycles = self.safe_cycles = self.send_errors = self.refused = 0
+        self.rx_frames = self.rx_ignored = self.rx_bound_hits = 0
+        self._error = ""          # this diagnostics period: a refused command (ERROR)
+        self._flood = False       # this diagnostics period: the receive bound was hit
         self.latency_ns: list[tuple[int, int]] = []   # (command stamp, stamp -> sent) in ns
         self.ecu: EcuStatus | None = None
         self.ecu_frames = 0
@@ -81,12 +100,10 @@ class CanBridgeNode(Node):
         except cv.MalformedMessage as exc:
             self._drop("malformed speed_cmd", str(exc))
 
-    def _send(self, angles, speed: float, accel: float, safe_stop: bool) -> bool:
+    def _transmit(self, angles, speed: float, accel: float, safe_stop: bool) -> bool:
+        """Send one cycle; False on a bus error (counted). ValueError: not encodable, nothing sent."""
         try:
             self.sender.send(angles, speed, accel, drive_enable=True, safe_stop=safe_stop)
-        except ValueError as exc:
-            self._drop("command not encodable", str(exc))
-            return False
         except can.CanError as exc:
             self.send_errors += 1
             self._last_drop = "CAN send error"
@@ -96,6 +113,28 @@ class CanBridgeNode(Node):
         self.safe_cycles += int(safe_stop)
         self.last_angles = np.asarray(angles, dtype=float)
         return True
+
+    def _send(self, angles, speed: float, accel: float, safe_stop: bool) -> bool:
+        if not safe_stop and accel <= 0.0:
+            return self._refuse(angles, f"accel_limit = {accel:g} m/s^2 <= 0 with the drive enabled")
+        try:
+            return self._transmit(angles, speed, accel, safe_stop)
+        except ValueError as exc:
+            return self._refuse(angles, f"not encodable: {exc}")
+
+    def _refuse(self, angles, reason: str) -> bool:
+        """Send a SafeStopReq cycle with the held angles instead of a command the link cannot carry."""
+        self.refused += 1
+        self._error = reason
+        if self.drops.drop("command refused"):
+            self.get_logger().error(f"command refused ({self.drops.counts['command refused']} so far), "
+                                    f"sending SafeStopReq: {reason}")
+        try:
+            held = self.last_angles if self.last_angles is not None else clamp_wheel_angles(angles, self.steer_max)[0]
+            return self._transmit(held, 0.0, self.p["safe_deceleration"], True)
+        except ValueError as exc:   # not reachable: angles were checked finite, safe_deceleration at start
+            self.get_logger().error(f"SafeStopReq not encodable: {exc}")
+            return False
 
     def _on_wheels(self, msg) -> None:
         try:
@@ -118,12 +157,14 @@ class CanBridgeNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _read_bus(self) -> None:
-        while True:
+        for _ in range(self.p["max_rx_frames"]):
             msg = self.bus.recv(timeout=0.0)
             if msg is None:
                 return
-            if not msg.is_extended_id and msg.arbitration_id in TRACKER_TX_IDS:
-                continue  # our own frames (udp_multicast echoes them)
+            self.rx_frames += 1
+            if msg.is_extended_id or msg.arbitration_id not in ECU_TX_IDS:
+                self.rx_ignored += 1   # our own frames (udp_multicast echoes them) and foreign IDs
+                continue
             try:
                 frame = decode_frame(msg)
             except FrameError as exc:
@@ -132,6 +173,8 @@ class CanBridgeNode(Node):
             self.ecu_frames += 1
             if isinstance(frame, EcuStatus):
                 self.ecu = frame
+        self.rx_bound_hits += 1   # more frames may be waiting: a flood, read on in the next periods
+        self._flood = True
 
     def _tick(self) -> None:
         self._read_bus()
@@ -139,19 +182,27 @@ class CanBridgeNode(Node):
         if stale and self.last_angles is not None:
             self._send(self.last_angles, 0.0, self.p["safe_deceleration"], True)
         counts = dict(cycles=self.cycles, safe_stop_cycles=self.safe_cycles, send_errors=self.send_errors,
-                      dropped=self.drops.total, stale_trips=self.watchdog.trips, ecu_frames=self.ecu_frames)
+                      dropped=self.drops.total, stale_trips=self.watchdog.trips, ecu_frames=self.ecu_frames,
+                      refused=self.refused, rx_frames=self.rx_frames, rx_ignored=self.rx_ignored,
+                      rx_bound_hits=self.rx_bound_hits)
         if self.ecu is not None:
             e = self.ecu
-            counts.update(ecu_state=e.state.name, ecu_rejected_checksum=e.rejected_checksum,
+            counts.update(ecu_state=e.state.name, ecu_fault=e.fault.name, ecu_rejected_checksum=e.rejected_checksum,
                           ecu_rejected_counter=e.rejected_counter, ecu_rejected_malformed=e.rejected_malformed,
                           ecu_rejected_unknown=e.rejected_unknown, ecu_timeouts=e.timeouts)
         if stale:
             self.diag.update(ERROR, "wheel_cmd stale: holding angles, SafeStopReq", **counts)
+        elif self._error:
+            self.diag.update(ERROR, f"command refused, SafeStopReq sent: {self._error}", **counts)
+        elif self._flood:
+            self.diag.update(WARN, f"bus flood: more than {self.p['max_rx_frames']} frames in a period, "
+                                   "reading bounded (rx_bound_hits)", **counts)
         elif self._last_drop:
             self.diag.update(WARN, f"dropped messages: {self._last_drop}", **counts)
         else:
             self.diag.update(OK, "sending", **counts)
-        self._last_drop = ""
+        self._last_drop = self._error = ""
+        self._flood = False
 
     def close(self) -> None:
         if self.p["stats_file"]:

@@ -35,6 +35,7 @@ from rosgraph_msgs.msg import Clock
 
 from msg_bridge import DB, EcuCommand, EcuState, SteeringEcu, open_bus
 from msg_bridge.bus import SUPPORTED_INTERFACES
+from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
 from ..dynamics import kinematic_motion
 from ..frenet import load_scenario
@@ -66,6 +67,11 @@ PARAMS = (
     Param("ecu_timeout_periods", 3, "periods", "ECU timeout: no complete command for this long -> safe state",
           positive, "> 0"),
     Param("ecu_safe_deceleration", 2.0, "m/s^2", "deceleration of the ECU safe state", positive, "> 0"),
+    Param("ecu_rearm_cycles", 5, "cycles", "ECU: consecutive complete cycles needed to leave a timeout",
+          positive, "> 0"),
+    Param("can_security", "none", "-", "command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)",
+          one_of(*SECURITY_MODES), " | ".join(SECURITY_MODES)),
+    Param("can_key_file", "", "-", "AES-128 key file (32 hex digits) for can_security secoc"),
     Param("status_period", 0.1, "s", "EcuStatus heartbeat period on the bus", positive, "> 0"),
     Param("lockstep_timeout", 0.5, "s (wall)", "sim mode: wait this long for a period's command, "
           "then count the period as dropped", positive, "> 0"),
@@ -197,10 +203,11 @@ class CanCommandLink:
         with self.lock:
             c = self.ecu.counters
             state = self.ecu.state
-        return {"ecu_state": state.name, "cycles": self.cycles, "accepted": c.accepted,
-                "bad_checksum": c.bad_checksum, "bad_counter": c.bad_counter, "unknown_id": c.unknown_id,
-                "malformed": c.malformed, "out_of_range": c.out_of_range, "own_id_ignored": c.own_id_ignored,
-                "timeouts": c.timeouts}
+            fault = self.ecu.fault
+        return {"ecu_state": state.name, "ecu_fault": fault.name, "cycles": self.cycles, "accepted": c.accepted,
+                "bad_checksum": c.bad_checksum, "bad_mac": c.bad_mac, "bad_counter": c.bad_counter,
+                "unknown_id": c.unknown_id, "malformed": c.malformed, "out_of_range": c.out_of_range,
+                "own_id_ignored": c.own_id_ignored, "timeouts": c.timeouts, "second_sender": c.second_sender}
 
     def close(self) -> None:
         self._running = False
@@ -238,8 +245,10 @@ class PlantSimulatorNode(Node):
         self.bus = None
         if p["command_source"] == "can":
             self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+            security = security_from_params(p["can_security"], p["can_key_file"])
             ecu = SteeringEcu(self.vehicle.n_axles, p["control_period"], p["ecu_timeout_periods"],
-                              max_steer_rad=self.vehicle.steer_max, safe_decel_mps2=p["ecu_safe_deceleration"])
+                              rearm_cycles=p["ecu_rearm_cycles"], max_steer_rad=self.vehicle.steer_max,
+                              safe_decel_mps2=p["ecu_safe_deceleration"], security=security)
             self.link = CanCommandLink(self.bus, ecu)
         else:
             self.link = TopicCommandLink(self, self.names, p["control_period"], p["ecu_timeout_periods"],
@@ -417,6 +426,8 @@ class PlantSimulatorNode(Node):
         state = values.get("ecu_state")
         if self.failure:
             self.diag.update(ERROR, f"plant stopped: {self.failure}", **values)
+        elif state == EcuState.FAULT.name:
+            self.diag.update(ERROR, f"ECU fault latched ({values['ecu_fault']}): safe state until restart", **values)
         elif state == EcuState.TIMEOUT_SAFE_STOP.name:
             self.diag.update(ERROR, "command timeout: safe state (wheels held, decelerating)", **values)
         elif state == EcuState.SAFE_STOP.name:
