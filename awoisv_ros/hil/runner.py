@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from msg_bridge import DEFAULT_UDP_GROUP
+from msg_bridge import DEFAULT_UDP_GROUP, SPEED_REF_LIMIT_MPS
 
 from ..nodes.params import MPC_FILE, NODES_FILE
 from . import isolation, pm_qos
@@ -285,6 +285,9 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
     plant_priority = plant_rt_priority(opts.rt_priority, opts.plant_rt_priority)
     scenario = load_scenario(opts.scenario, speed=opts.speed)
+    if scenario.speed > SPEED_REF_LIMIT_MPS:
+        raise ValueError(f"speed: the scenario's peak {scenario.speed:g} m/s exceeds what the CAN link carries "
+                         f"(DriveCmd.SpeedRef, +-{SPEED_REF_LIMIT_MPS:g} m/s in msg_bridge/awoisv.dbc)")
     sim_end = opts.duration or scenario.max_time
     timeout = opts.timeout or (sim_end + 60.0 if opts.realtime else 60.0 + 5.0 * sim_end)
     domain = opts.domain_id if opts.domain_id is not None else 1 + os.getpid() % 100

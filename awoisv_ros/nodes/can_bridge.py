@@ -4,8 +4,7 @@ Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd
 latest speed command; a speed command older than the watchdog window, or no wheel command for
 `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
 diagnostic) until commands return. A command the DBC cannot carry (speed beyond SpeedRef's
-range, an acceleration limit beyond AccelLimit's or <= 0 with the drive enabled, angles beyond
-the steering limit) is replaced by a SafeStopReq cycle with the held angles (ERROR diagnostic),
+range, an acceleration limit beyond AccelLimit's, angles beyond the steering limit) is replaced by a SafeStopReq cycle with the held angles (ERROR diagnostic),
 at the same rate. ECU heartbeats (EcuStatus) read back from the bus are reported on
 /diagnostics; at most `max_rx_frames` frames are read per period, so a bus flood cannot starve
 the command cycle (the flood is reported). In real-time mode the bridge records the latency from the command's
@@ -115,8 +114,6 @@ class CanBridgeNode(Node):
         return True
 
     def _send(self, angles, speed: float, accel: float, safe_stop: bool) -> bool:
-        if not safe_stop and accel <= 0.0:
-            return self._refuse(angles, f"accel_limit = {accel:g} m/s^2 <= 0 with the drive enabled")
         try:
             return self._transmit(angles, speed, accel, safe_stop)
         except ValueError as exc:
@@ -190,10 +187,10 @@ class CanBridgeNode(Node):
             counts.update(ecu_state=e.state.name, ecu_fault=e.fault.name, ecu_rejected_checksum=e.rejected_checksum,
                           ecu_rejected_counter=e.rejected_counter, ecu_rejected_malformed=e.rejected_malformed,
                           ecu_rejected_unknown=e.rejected_unknown, ecu_timeouts=e.timeouts)
-        if stale:
-            self.diag.update(ERROR, "wheel_cmd stale: holding angles, SafeStopReq", **counts)
-        elif self._error:
+        if self._error:
             self.diag.update(ERROR, f"command refused, SafeStopReq sent: {self._error}", **counts)
+        elif stale:
+            self.diag.update(ERROR, "wheel_cmd stale: holding angles, SafeStopReq", **counts)
         elif self._flood:
             self.diag.update(WARN, f"bus flood: more than {self.p['max_rx_frames']} frames in a period, "
                                    "reading bounded (rx_bound_hits)", **counts)

@@ -13,11 +13,14 @@ pytest.importorskip("rclpy")
 
 from rclpy.parameter import Parameter  # noqa: E402
 
-from msg_bridge import AwoisvCodec, EcuState, SteeringCommandSender, SteeringEcu, decode_frame, open_bus  # noqa: E402
+from msg_bridge import (AwoisvCodec, EcuFault, EcuState, SteeringCommandSender, SteeringEcu,  # noqa: E402
+                        decode_frame, open_bus)
+from msg_bridge.secoc import SecOc, load_key, write_key_file  # noqa: E402
+from awoisv_ros.hil import runner  # noqa: E402
 from awoisv_ros.nodes import conversions as cv  # noqa: E402
 from awoisv_ros.nodes import qos  # noqa: E402
 from awoisv_ros.nodes.can_bridge import CanBridgeNode  # noqa: E402
-from awoisv_ros.nodes.diagnostics import ERROR, level_of, status_values  # noqa: E402
+from awoisv_ros.nodes.diagnostics import ERROR, WARN, level_of, status_values  # noqa: E402
 from awoisv_ros.nodes.plant_simulator import PlantSimulatorNode  # noqa: E402
 from awoisv_ros.nodes.recorder import RecorderNode  # noqa: E402
 
@@ -36,18 +39,32 @@ def _drain(bus, timeout=0.0):
 
 
 @pytest.fixture
-def bridge(ros, collect, request):
-    channel = f"test_bridge_{os.getpid()}_{request.node.name}"
-    node = ros.add(CanBridgeNode(context=ros.context, parameter_overrides=[
-        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel)]))
-    test = ros.node("bridge_test")
-    pubs = {n: qos.publisher(test, n) for n in (qos.WHEEL_CMD, qos.SPEED_CMD)}
-    diag = collect(test, qos.DIAGNOSTICS)
-    for p in pubs.values():
-        ros.wait_matched(p)
-    bus = open_bus("virtual", channel)
-    yield node, pubs, bus, diag
-    bus.shutdown()
+def make_bridge(ros, collect, request):
+    """can_bridge on a test-specific virtual channel with extra parameters; (node, pubs, bus, diag)."""
+    buses = []
+
+    def make(**overrides):
+        channel = f"test_bridge_{os.getpid()}_{request.node.name}"
+        params = {"can_interface": "virtual", "can_channel": channel, **overrides}
+        bus = open_bus("virtual", channel)      # before the node: it sees every frame the node sends
+        buses.append(bus)
+        node = ros.add(CanBridgeNode(context=ros.context, parameter_overrides=[
+            Parameter(k, value=v) for k, v in params.items()]))
+        test = ros.node("bridge_test")
+        pubs = {n: qos.publisher(test, n) for n in (qos.WHEEL_CMD, qos.SPEED_CMD)}
+        diag = collect(test, qos.DIAGNOSTICS)
+        for p in pubs.values():
+            ros.wait_matched(p)
+        return node, pubs, bus, diag
+
+    yield make
+    for bus in buses:
+        bus.shutdown()
+
+
+@pytest.fixture
+def bridge(make_bridge):
+    return make_bridge()
 
 
 def _command(ros, pubs, t_ns, angles=ANGLES, speed=(2.0, 1.0, 0.0)):
@@ -107,6 +124,95 @@ def test_bridge_holds_angles_with_safe_stop_when_commands_stop_and_reports_the_e
     bus.send(ecu.status_message())           # the ECU's heartbeat is read back and reported
     assert ros.spin_until(lambda: any(status_values(s).get("ecu_state") == "WAITING"
                                       for s in diags(diag, "can_bridge")), 3.0)
+
+
+def _drive_frames(bus):
+    return [decode_frame(f) for f in _drain(bus) if f.arbitration_id == 0x120]
+
+
+@pytest.mark.parametrize("speed, why", [
+    ((25.0, 1.0, 0.0), "speed_mps = 25"),                 # beyond DriveCmd.SpeedRef (+-20 m/s)
+    ((5.0, 12.0, 0.0), "accel_limit_mps2 = 12"),          # beyond DriveCmd.AccelLimit (10 m/s^2)
+    ((0.0, 15.0, 1.0), "accel_limit_mps2 = 15"),          # the tracker's safe stop with a large deceleration
+])
+def test_bridge_refuses_unencodable_commands_with_safe_stop_at_the_normal_rate(ros, bridge, diags, speed, why):
+    """Issue 11 item 6: the bridge went silent (WARN only) on commands it could not encode."""
+    node, pubs, bus, diag = bridge
+    _command(ros, pubs, ros.now_ns())                       # a good cycle first: angles to hold
+    _drain(bus, 1.0)
+    for k in range(5):
+        before = node.cycles
+        _command(ros, pubs, ros.now_ns(), angles=-ANGLES, speed=speed)
+        assert ros.spin_until(lambda: node.cycles > before, 5.0)
+        drive = _drive_frames(bus)
+        assert drive and all(d.safe_stop and d.speed_mps == 0.0 and d.accel_limit_mps2 == pytest.approx(2.0)
+                             for d in drive)
+    assert node.refused == 5
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and "refused" in s.message and why in s.message
+                                      for s in diags(diag, "can_bridge")), 3.0)
+
+
+def test_bridge_refuses_a_safe_deceleration_the_dbc_cannot_carry(ros):
+    with pytest.raises(ValueError, match=r"safe_deceleration = 12.0: in \(0, 10\]"):
+        CanBridgeNode(context=ros.context, parameter_overrides=[
+            Parameter("can_channel", value=f"test_decel_{os.getpid()}"), Parameter("safe_deceleration", value=12.0)])
+
+
+def test_hil_refuses_a_speed_the_can_link_cannot_carry(tmp_path, capsys):
+    """Issue 11 item 6: `awoisv-hil --speed 25` ran at 0.04x until the wall timeout."""
+    rc = runner.main(["--scenario", "case1", "--speed", "25", "--can", "inprocess", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "25 m/s exceeds" in err and "+-20 m/s" in err and "SpeedRef" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bridge_keeps_every_command_cycle_under_a_bus_flood_and_reports_it(ros, make_bridge, diags):
+    """Issue 11 item 15: a 30k frames/s flood starved can_bridge to a third of its cycles."""
+    node, pubs, bus, diag = make_bridge(max_rx_frames=50)
+    flood = open_bus("virtual", node.p["can_channel"])
+    status = SteeringEcu(4).status_message()
+    frames = [can.Message(arbitration_id=0x7E0, is_extended_id=False, data=bytes(8)), status]
+    try:
+        for k in range(20):
+            for i in range(600):                       # 20 ms of a 30k frames/s flood per command period
+                flood.send(frames[i % 50 == 0])
+            before = node.cycles
+            _command(ros, pubs, ros.now_ns())
+            assert ros.spin_until(lambda: node.cycles > before, 10.0)
+        assert node.cycles - node.safe_cycles == 20    # every command cycle was sent (the rest: watchdog)
+        sent = [f for f in _drain(bus) if f.arbitration_id == 0x120]
+        assert len(sent) >= 20 and not decode_frame(sent[0]).safe_stop
+        assert node.rx_bound_hits >= 1 and node.rx_frames <= 50 * (node.rx_bound_hits + 1)
+        assert node.rx_ignored >= node.rx_frames - node.ecu_frames
+        assert ros.spin_until(lambda: any(level_of(s) == WARN and "bus flood" in s.message
+                                          for s in diags(diag, "can_bridge")), 3.0)
+    finally:
+        flood.shutdown()
+
+
+def test_bridge_secoc_frames_pass_only_the_ecu_with_its_key(ros, make_bridge, tmp_path):
+    key_file = write_key_file(tmp_path / "can.key")
+    node, pubs, bus, _ = make_bridge(can_security="secoc", can_key_file=str(key_file))
+    good, wrong = SteeringEcu(4, security=SecOc(load_key(key_file))), SteeringEcu(4, security=SecOc(bytes(16)))
+    for k in range(3):
+        before = node.cycles
+        _command(ros, pubs, ros.now_ns())
+        assert ros.spin_until(lambda: node.cycles > before, 5.0)
+    frames = [f for f in _drain(bus) if f.arbitration_id in range(0x100, 0x104) or f.arbitration_id == 0x120]
+    for f in frames:
+        good.feed(f, 0.0)
+        wrong.feed(f, 0.0)
+    assert good.state in (EcuState.OK, EcuState.SAFE_STOP)   # SAFE_STOP: the watchdog's held cycles
+    assert good.counters.bad_mac == 0 and good.counters.accepted == len(frames)
+    assert wrong.state is EcuState.FAULT and wrong.fault is EcuFault.AUTHENTICATION
+
+
+def test_bridge_rejects_a_bad_key_file(ros, tmp_path):
+    (tmp_path / "bad.key").write_text("not a key\n")
+    with pytest.raises(ValueError, match="bad.key: expected 32 hex digits"):
+        CanBridgeNode(context=ros.context, parameter_overrides=[
+            Parameter("can_channel", value=f"test_key_{os.getpid()}"), Parameter("can_security", value="secoc"),
+            Parameter("can_key_file", value=str(tmp_path / "bad.key"))])
 
 
 @pytest.fixture
@@ -277,3 +383,33 @@ def test_plant_start_waits_until_the_recorder_has_matched_each_topic(ros, tmp_pa
     qos.publisher(test, topic)                                             # latched, as in the table
     assert ros.spin_until(lambda: node.ticks > 0, 10.0)
     assert recorder.matched == (topic,) and node.recorder_matched == {topic}
+
+
+def test_plant_secoc_accepts_its_key_and_goes_safe_on_a_forged_frame(ros, collect, diags, request, tmp_path):
+    key_file = write_key_file(tmp_path / "can.key")
+    channel = f"test_plant_secoc_{os.getpid()}_{request.node.name}"
+    node = ros.add(PlantSimulatorNode(context=ros.context, parameter_overrides=[
+        Parameter("can_interface", value="virtual"), Parameter("can_channel", value=channel),
+        Parameter("startup_timeout", value=0.0), Parameter("settle_time", value=0.0),
+        Parameter("lockstep_timeout", value=0.25), Parameter("scenario", value="case1"),
+        Parameter("can_security", value="secoc"), Parameter("can_key_file", value=str(key_file))]))
+    test = ros.node("plant_secoc_test")
+    odom, diag = collect(test, qos.ODOM), collect(test, qos.DIAGNOSTICS)
+    bus = open_bus("virtual", channel)
+    try:
+        sender = SteeringCommandSender(bus, 4, security=SecOc(load_key(key_file)))
+        assert ros.spin_until(lambda: len(odom) >= 1, 10.0)
+        for _ in range(10):
+            n = len(odom)
+            sender.send(np.zeros(8), 4.0, 1.0)
+            assert ros.spin_until(lambda: len(odom) > n, 5.0)
+        assert node.stats()["ecu_state"] == "OK" and node.stats()["bad_mac"] == 0
+        forged = SteeringCommandSender(bus, 4, security=SecOc(bytes(16)))   # another key
+        forged.send(np.zeros(8), 15.0, 5.0)
+        assert ros.spin_until(lambda: node.stats()["ecu_state"] == "FAULT", 5.0)
+        assert node.stats()["ecu_fault"] == "AUTHENTICATION" and node.stats()["bad_mac"] >= 1
+        assert node.link.command(0.0).safe_stop and node.link.command(0.0).speed_mps == 0.0
+        assert ros.spin_until(lambda: any(level_of(s) == ERROR and "AUTHENTICATION" in s.message
+                                          for s in diags(diag, "plant_simulator")), 5.0)
+    finally:
+        bus.shutdown()
