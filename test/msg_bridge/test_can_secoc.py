@@ -2,6 +2,7 @@
 (good frames accepted; forged, replayed and wrong-key frames rejected and the ECU goes safe)."""
 
 import itertools
+import json
 import os
 
 import can
@@ -172,3 +173,13 @@ def test_key_files(tmp_path):
         security_from_params("secoc", "")
     with pytest.raises(ValueError, match="can_security"):
         security_from_params("tls", "")
+
+
+def test_latency_benchmark_runs_and_writes_its_figures(tmp_path, capsys):
+    from benchmarks.can_secoc import main as bench
+
+    assert bench(["--cycles", "20", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "secoc/none total median ratio" in out and "p99" in out
+    result = json.loads((tmp_path / "can_secoc.json").read_text())
+    assert set(result["secoc"]) == {"encode", "verify", "total"} and result["frames_per_cycle"] == 5
