@@ -10,9 +10,9 @@ frame.
 
 Faults (latched in state FAULT until reset() or a restart, safe command): the same counter
 on `timeout_periods` consecutive frames of one ID (STUCK_COUNTER, a frozen or replaying
-sender); one counter value with two different payloads, or a counter jump less than half a
-period after the previous frame of its ID (SECOND_SENDER, two senders on one ID); a MAC
-failure with SecOC (AUTHENTICATION).
+sender); one counter value with two different payloads within the timeout, or a counter
+jump by more than 2 (one lost frame) less than half a period after the previous frame of its
+ID (SECOND_SENDER, two senders on one ID); a MAC failure with SecOC (AUTHENTICATION).
 
 A wheel-angle set is committed only when all N SteerCmd_Axle frames carrying the same
 counter value have been accepted within timeout_periods * period_s (the sender sends every
@@ -337,9 +337,11 @@ class SteeringEcu:
             self._repeats[frame_id] = 0
             return True
         prev_counter, prev_t, prev_data = previous
-        if counter == prev_counter and data != prev_data:
+        age = t - prev_t
+        ahead = (counter - prev_counter) % self._modulo  # a lost frame gives 2
+        if counter == prev_counter and data != prev_data and age <= self.timeout_s:
             self._second_sender()
-        elif counter != prev_counter and t - prev_t < 0.5 * self.period_s:
+        elif ahead > 2 and age < 0.5 * self.period_s:
             self._second_sender()
         elif counter == prev_counter:
             self._repeats[frame_id] = self._repeats.get(frame_id, 0) + 1

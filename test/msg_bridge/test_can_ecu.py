@@ -439,6 +439,15 @@ def test_one_repeat_is_dropped_but_no_fault():
     assert ecu.state is EcuState.OK and ecu.fault is EcuFault.NONE
 
 
+def test_lost_frame_between_two_cycles_of_one_period_is_no_fault():
+    ecu, enc = SteeringEcu(N), AwoisvCodec(N)
+    t = _run(ecu, enc, 0.0, 2)
+    _cycle(enc)  # lost; the sender's next cycle follows within the same period (a watchdog cycle)
+    _feed_all(ecu, _cycle(enc), t)
+    _run(ecu, enc, t + T, 2)
+    assert ecu.state is EcuState.OK and ecu.counters.second_sender == 0
+
+
 def test_disabled_drive_and_zero_speed_stop_whatever_the_accel_limit():
     """Issue 11 item 5: AccelLimit 0 made DriveEnable = 0 and SpeedRef = 0 ineffective."""
     ecu, enc = SteeringEcu(N, safe_decel_mps2=2.5), AwoisvCodec(N)
