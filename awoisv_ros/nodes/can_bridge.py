@@ -4,11 +4,12 @@ Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd
 latest speed command; a speed command older than the watchdog window, or no wheel command for
 `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
 diagnostic) until commands return. A command the DBC cannot carry (speed beyond SpeedRef's
-range, an acceleration limit beyond AccelLimit's, angles beyond the steering limit) is replaced by a SafeStopReq cycle with the held angles (ERROR diagnostic),
-at the same rate. ECU heartbeats (EcuStatus) read back from the bus are reported on
-/diagnostics; at most `max_rx_frames` frames are read per period, so a bus flood cannot starve
-the command cycle (the flood is reported). In real-time mode the bridge records the latency from the command's
-stamp (the odometry stamp it was computed from) to the end of the DriveCmd send.
+range, an acceleration limit beyond AccelLimit's, angles beyond the steering limit) is replaced
+by a SafeStopReq cycle with the held angles (ERROR diagnostic), at the same rate. ECU
+heartbeats (EcuStatus) read back from the bus are reported on /diagnostics; at most
+`max_rx_frames` frames are read per period, so a bus flood cannot starve the command cycle (the
+flood is reported). In real-time mode the bridge records the latency from the command's stamp
+(the odometry stamp it was computed from) to the end of the DriveCmd send.
 """
 from __future__ import annotations
 
@@ -74,8 +75,8 @@ class CanBridgeNode(Node):
         self.last_angles: np.ndarray | None = None
         self.cycles = self.safe_cycles = self.send_errors = self.refused = 0
         self.rx_frames = self.rx_ignored = self.rx_bound_hits = 0
-        self._error = ""          # this diagnostics period: a refused command (ERROR)
-        self._flood = False       # this diagnostics period: the receive bound was hit
+        self._error = ""          # since the last tick: why a command was refused (ERROR)
+        self._flood = False       # since the last tick: the receive bound was hit
         self.latency_ns: list[tuple[int, int]] = []   # (command stamp, stamp -> sent) in ns
         self.ecu: EcuStatus | None = None
         self.ecu_frames = 0
