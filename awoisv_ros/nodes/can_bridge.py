@@ -3,15 +3,13 @@
 Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd) with the
 latest speed command; a speed command older than the watchdog window, or no wheel command for
 `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
-diagnostic) until commands return; a wheel command that arrives stale while it does so is not
-sent (the stale safe stop stays one cycle per period, not interleaved with drive cycles). A
-command the DBC cannot carry (speed beyond SpeedRef's range, an acceleration limit beyond
-AccelLimit's, angles beyond the steering limit) is replaced by a SafeStopReq cycle with the held
-angles (ERROR diagnostic), at the same rate. ECU heartbeats (EcuStatus) read back from the bus are
-reported on /diagnostics; at most `max_rx_frames` frames are read per period, so a bus flood
-cannot starve the command cycle (the flood is reported). In real-time mode the bridge records the
-latency from the command's stamp (the odometry stamp it was computed from) to the end of the
-DriveCmd send.
+diagnostic) until commands return. A command the DBC cannot carry (speed beyond SpeedRef's
+range, an acceleration limit beyond AccelLimit's, angles beyond the steering limit) is replaced
+by a SafeStopReq cycle with the held angles (ERROR diagnostic), at the same rate. ECU
+heartbeats (EcuStatus) read back from the bus are reported on /diagnostics; at most
+`max_rx_frames` frames are read per period, so a bus flood cannot starve the command cycle (the
+flood is reported). In real-time mode the bridge records the latency from the command's stamp
+(the odometry stamp it was computed from) to the end of the DriveCmd send.
 """
 from __future__ import annotations
 
@@ -144,9 +142,6 @@ class CanBridgeNode(Node):
             self._drop("malformed wheel_cmd", str(exc))
             return
         stamp_ns = cv.ns_from_stamp(msg.header.stamp)
-        if self.watchdog.is_stale and self._now() - stamp_ns * 1e-9 > self.watchdog.timeout:
-            self.watchdog.feed("wheel_cmd", stamp_ns * 1e-9)   # stale too: the tick's SafeStopReq stays
-            return
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
             cmd = self.speed[1]
             sent = self._send(angles, cmd.speed, cmd.accel_limit, cmd.safe_stop)
