@@ -10,7 +10,8 @@ import importlib
 import importlib.util
 from pathlib import Path
 
-BENCHMARKS = ("benchmarks.controller_bench", "benchmarks.ros_latency")
+# closed_loop_speed includes the controller timing of benchmarks.controller_bench (awoisv-bench).
+BENCHMARKS = ("benchmarks.closed_loop_speed", "benchmarks.ros_latency")
 
 
 def _available(module: str) -> bool:

@@ -15,7 +15,8 @@ from awoisv_ros.vehicle import VehicleParams
 
 
 def test_bench_writes_json_with_expected_keys(tmp_path):
-    rc = bench.main(["--out", str(tmp_path), "--steps", "60", "--controllers", "ltvmpc", "ft-ltvmpc", "--quiet"])
+    rc = bench.main(["--out", str(tmp_path), "--steps", "60", "--controllers", "ltvmpc", "ft-ltvmpc", "--quiet",
+                     "--repeats", "2"])
     assert rc == 0
     report = json.loads((tmp_path / bench.RESULT_FILE).read_text())
     machine = report["machine"]
@@ -25,8 +26,13 @@ def test_bench_writes_json_with_expected_keys(tmp_path):
                                    "steps_recorded": 80, "warmup_dropped": 20, "timed_steps": 60,
                                    "sim_time_s": pytest.approx(1.6), "measurement_noise": True}
     assert set(report["controllers"]) == {"ltvmpc", "ft-ltvmpc"}
-    for entry in report["controllers"].values():
-        assert entry["status"] == "ok" and entry["samples"] == 60
+    assert report["timing"] == {"repeats": 2, "block": 1, "interleaved": True}
+    assert len(report["runs"]) == 2 and all(set(run) == {"ltvmpc", "ft-ltvmpc"} for run in report["runs"])
+    for name, entry in report["controllers"].items():
+        assert entry["status"] == "ok" and entry["samples"] == 60 and entry["runs"] == 2
+        runs = [run[name]["step_time_ms"]["median"] for run in report["runs"]]
+        assert entry["per_run"]["step_time_ms.median"] == runs
+        assert entry["spread"]["step_time_ms.median"] == [min(runs), max(runs)]
         for group in ("step_time_ms", "wall_time_ms", "solve_time_ms"):
             stats = entry[group]
             assert 0 <= stats["median"] <= stats["p99"] <= stats["max"], group
@@ -36,6 +42,7 @@ def test_bench_writes_json_with_expected_keys(tmp_path):
         assert entry["step_median_ratio_to_nmpc"] is None and entry["speedup_vs_nmpc"] is None
     targets = report["targets"]["ft-ltvmpc"]
     assert set(targets) == set(bench.TARGETS)
+    assert targets["step_time_median_ms"]["runs"] == 2
     assert targets["speedup_vs_nmpc"]["met"] is None  # NMPC not timed
     assert targets["step_time_median_ms"]["value"] == report["controllers"]["ft-ltvmpc"]["step_time_ms"]["median"]
 
@@ -65,11 +72,11 @@ def test_nmpc_ratios_targets_and_skip(monkeypatch):
     assert results["ft-ltvmpc"]["speedup_vs_nmpc"] == pytest.approx(25.0)
     assert results["nmpc"]["speedup_vs_nmpc"] == pytest.approx(1.0)
     targets = bench.check_targets(results)
-    assert targets["step_time_median_ms"]["met"] is False   # 2.0 > 1.0
-    assert targets["step_time_p99_ms"]["met"] is False      # 3.0 > 2.5
-    assert targets["speedup_vs_nmpc"]["met"] is True        # 25 >= 20
+    assert targets["step_time_median_ms"]["met"] is False   # 2.0 > 0.5
+    assert targets["step_time_p99_ms"]["met"] is False      # 3.0 > 1.0
+    assert targets["speedup_vs_nmpc"]["met"] is True        # 25 >= 25
     table = bench.format_table({"nmpc": {"status": "skipped", "reason": "no module"}}, targets)
-    assert "nmpc       skipped: no module" in table and "speedup_vs_nmpc >= 20: 25.000 (met)" in table
+    assert "nmpc       skipped: no module" in table and "speedup_vs_nmpc >= 25: 25.000 (met)" in table
 
     def missing(name, vehicle, config=None):
         raise ModuleNotFoundError("No module named 'awoisv_ros.control.nmpc'")
@@ -78,7 +85,32 @@ def test_nmpc_ratios_targets_and_skip(monkeypatch):
     assert entry["status"] == "skipped" and "nmpc" in entry["reason"]
 
 
-@pytest.mark.parametrize("args", [["--steps", "0"], ["--warmup", "-1"], ["--steps", "4"], ["--controllers", "pid"],
+def test_interleaved_timing_replays_every_pair_into_every_controller(monkeypatch):
+    """Each controller sees the recorded pairs in order, in blocks taken in turn (rotating order)."""
+    calls = []
+
+    class Fake:
+        def __init__(self, name):
+            self.name = name
+
+        def step(self, measured, reference):
+            calls.append((self.name, measured))
+
+            class Cmd:
+                step_time_s, solve_time_s, iterations = 1e-3, 5e-4, 3
+                status = type("S", (), {"value": "solved"})()
+            return Cmd()
+
+    monkeypatch.setattr(bench, "make_controller", lambda name, vehicle, config=None: Fake(name))
+    pairs = [(i, None) for i in range(7)]
+    results = bench.time_controllers(["a", "b"], pairs, 2, None, None, block=2)
+    assert [m for n, m in calls if n == "a"] == list(range(7)) == [m for n, m in calls if n == "b"]
+    assert [n for n, _ in calls][:8] == ["a", "a", "b", "b", "b", "b", "a", "a"]  # order rotates per block
+    assert results["a"]["samples"] == results["b"]["samples"] == 5
+    assert results["a"]["step_time_ms"]["median"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("args", [["--steps", "0"], ["--warmup", "-1"], ["--repeats", "0"], ["--block", "0"], ["--steps", "4"], ["--controllers", "pid"],
                                   ["--speed", "0"]])
 def test_bench_bad_arguments_exit_2(tmp_path, args):
     with pytest.raises(SystemExit) as exc:

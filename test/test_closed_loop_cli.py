@@ -2,10 +2,12 @@
 import csv
 import json
 import math
+import subprocess
+import sys
 
 import pytest
 
-from awoisv_ros.closed_loop import cases, cli
+from awoisv_ros.closed_loop import cases, cli, plots
 
 METRIC_KEYS = ("lateral_error_max_m", "lateral_error_median_m", "lateral_error_rms_m",
                "heading_error_max_deg", "heading_error_median_deg", "heading_error_rms_deg",
@@ -33,8 +35,32 @@ def test_sim_writes_timeseries_metrics_and_figures(tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == metrics["samples"] == 150
     assert {"t", "d", "e_psi", "e_psi_ref", "beta", "r", "delta_cmd_0", "delta_act_7", "status"} <= set(rows[0])
-    for name in cli.plots.RUN_FIGURES:
+    for name in plots.RUN_FIGURES:
         assert _is_png(out / f"{name}.png"), name
+
+
+def test_no_plots_writes_tables_only(tmp_path):
+    out = tmp_path / "run"
+    assert cli.main(["--scenario", "case3", "--controller", "ltvmpc", "--out", str(out), "--duration", "0.6",
+                     "--quiet", "--no-plots"]) == 0
+    assert (out / "metrics.json").is_file() and (out / "timeseries.csv").is_file()
+    assert not list(out.glob("*.png"))
+    assert cases.main(["--out", str(tmp_path / "cases"), "--quick", "--cases", "3", "--duration", "0.6",
+                       "--quiet", "--no-plots"]) == 0
+    assert (tmp_path / "cases" / "results.md").is_file()
+    assert not list((tmp_path / "cases").rglob("*.png"))
+
+
+HEAVY_MODULES = ("matplotlib", "casadi", "numba", "scipy.interpolate", "scipy.signal", "rclpy", "dask")
+
+
+@pytest.mark.parametrize("module", ["awoisv_ros.closed_loop.cli", "awoisv_ros.closed_loop.cases",
+                                    "awoisv_ros.closed_loop.bench"])
+def test_cli_modules_import_no_heavy_library(module):
+    """CLI start-up: plotting, casadi, numba, scipy's interpolation, ROS and dask load only where used."""
+    code = f"import sys, {module}; print(','.join(m for m in {HEAVY_MODULES!r} if m in sys.modules))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert loaded == "", f"{module} imports {loaded} at start-up"
 
 
 @pytest.mark.parametrize("args, message", [

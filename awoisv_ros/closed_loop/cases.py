@@ -24,7 +24,6 @@ import numpy as np
 from tqdm import tqdm
 
 from ..frenet import load_scenario
-from . import plots
 from .bench import machine_info
 from .cli import (RunSettings, add_settings_arguments, check_duration, positive_float, run_and_write,
                   settings_from_args)
@@ -142,12 +141,13 @@ def plan_runs(cases, quick: bool = False, duration: float | None = None) -> list
     return specs
 
 
-def execute(spec: RunSpec, settings: RunSettings, out_root: Path, progress: bool = False) -> RunOutcome:
-    """Run one spec and write its directory (worker of the process pool)."""
+def execute(spec: RunSpec, settings: RunSettings, out_root: Path, progress: bool = False,
+            plots: bool = True) -> RunOutcome:
+    """Run one spec and write its directory (worker of the process pool); plots: its run figures."""
     scenario = load_scenario(spec.scenario, speed=spec.speed)
     try:
         result = run_and_write(scenario, spec.controller, settings, out_root / f"case{spec.case}" / spec.name,
-                               spec.duration, progress)
+                               spec.duration, progress, plots)
     except ImportError as exc:
         return RunOutcome(spec, "skipped", f"{type(exc).__name__}: {exc}")
     except Exception as exc:  # noqa: BLE001 - one broken run must not lose the others
@@ -292,6 +292,8 @@ def write_results_md(path: Path, outcomes: list[RunOutcome], header: dict, figur
 
 def make_figures(case: int, outcomes: list[RunOutcome], out_dir: Path) -> list[Path]:
     """Comparison figures of one case from its successful runs."""
+    from . import plots  # matplotlib only where figures are drawn
+
     ok = [o for o in outcomes if o.spec.case == case and o.status == "ok"]
     if not ok:
         return []
@@ -330,6 +332,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=positive_float, default=None,
                    help="advanced: cut every run after this many seconds")
     add_settings_arguments(p)
+    p.add_argument("--no-plots", action="store_true", help="tables only: no run or comparison figures")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
 
@@ -354,18 +357,19 @@ def main(argv=None) -> int:
         if args.jobs == 1:
             for spec in specs:
                 bar.set_postfix_str(f"case{spec.case}/{spec.name}")
-                outcomes.append(execute(spec, settings, out, progress=not args.quiet))
+                outcomes.append(execute(spec, settings, out, progress=not args.quiet, plots=not args.no_plots))
                 bar.update(1)
         else:
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-                futures = [pool.submit(execute, spec, settings, out) for spec in specs]
+                futures = [pool.submit(execute, spec, settings, out, False, not args.no_plots) for spec in specs]
                 for future in as_completed(futures):
                     outcomes.append(future.result())
                     bar.update(1)
     order = {spec: i for i, spec in enumerate(specs)}
     outcomes.sort(key=lambda o: order[o.spec])
     add_derived(outcomes)
-    figures = {case: make_figures(case, outcomes, out / f"case{case}") for case in sorted(set(args.cases))}
+    figures = {} if args.no_plots else {case: make_figures(case, outcomes, out / f"case{case}")
+                                        for case in sorted(set(args.cases))}
     duration = specs[0].duration if specs and specs[0].duration else "none (scenario stop rule)"
     header = {"quick": args.quick, "runs": len(specs), "duration override (s)": duration, "jobs": args.jobs,
               "noise": settings.noise, "seed": "plant file" if settings.seed is None else settings.seed,

@@ -10,7 +10,6 @@ import math
 import warnings
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, splev, splprep
 
 from .angles import wrap_angle
 from .profiles import finite_number
@@ -62,6 +61,8 @@ def fit_tables(xy, smoothing=None, closed: bool = False, ds: float = 0.05, dedup
     smoothing: None or 0 interpolates the points; otherwise the expected RMS distance (m) of the
     points from the curve (FITPACK smoothing factor = n_points * smoothing^2).
     """
+    from scipy.interpolate import CubicHermiteSpline, splev, splprep  # imported where used: CLI start-up
+
     pts = clean_points(xy, closed, dedupe)
     smooth = 0.0 if smoothing is None else finite_number(smoothing, "smoothing", non_negative=True)
     m = len(pts)
