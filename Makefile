@@ -14,6 +14,7 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -r requirements-test.txt
 	$(BIN)/python -m pip install --quiet --no-deps -e .
+	$(BIN)/python -m awoisv_ros.sim.fast_rhs   # compile the truth plant's kernel into numba's disk cache once
 	touch $(STAMP)
 
 install: $(STAMP)

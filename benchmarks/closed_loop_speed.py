@@ -40,6 +40,7 @@ CLIS = {"awoisv-sim": "awoisv_ros.closed_loop.cli", "awoisv-cases": "awoisv_ros.
         "awoisv-bench": "awoisv_ros.closed_loop.bench", "awoisv-hil": "awoisv_ros.hil.runner",
         "awoisv-report": "awoisv_ros.bag.report"}
 SCENARIO, CONTROLLER = "case3", "ft-ltvmpc"
+SECTIONS = ("plant", "closed_loop", "cli", "controllers")
 AGREEMENT_CASES = ("case1", "case2", "case3")
 METRIC_KEYS = ("lateral_error_max_m", "lateral_error_median_m", "lateral_error_rms_m", "heading_error_max_deg",
                "heading_error_median_deg", "heading_error_rms_deg", "input_smoothness_sigma_avg",
@@ -125,14 +126,18 @@ def jit_timing(cold: bool) -> dict:
 
 def closed_loop_runs(runs: int, duration: float | None, plant_rhs: str = "numba") -> list[dict]:
     """`runs` whole simulate() calls of Case 3 / FT-LTVMPC: wall and CPU time, real-time factors."""
+    from awoisv_ros.closed_loop.cli import RunSettings
     from awoisv_ros.closed_loop.runner import simulate
     from awoisv_ros.frenet import load_scenario
 
     scenario = load_scenario(SCENARIO)
+    vehicle, mpc, plant = RunSettings().load()  # parsed once, as awoisv-sim and awoisv-cases do
+    configs = dict(vehicle=vehicle, mpc_config=mpc, plant_config=plant, progress=False, plant_rhs=plant_rhs)
+    simulate(scenario, CONTROLLER, duration=0.5, **configs)  # imports and kernel load, not timed
     out = []
     for _ in range(runs):
         wall, cpu = time.perf_counter(), time.process_time()
-        result = simulate(scenario, CONTROLLER, duration=duration, progress=False, plant_rhs=plant_rhs)
+        result = simulate(scenario, CONTROLLER, duration=duration, **configs)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         sim_time = len(result.statuses) * 0.02
         out.append({"plant_rhs": plant_rhs, "sim_time_s": sim_time, "steps": len(result.statuses),
@@ -216,8 +221,26 @@ def report_lines(report: dict) -> list[str]:
     """The printed summary: every figure next to its target."""
     lines = [f"closed-loop speed benchmark, {report['started']} (load average at start "
              f"{report['load_average_start']}, at end {report['load_average_end']}, {os.cpu_count()} CPUs)"]
+    if "plant" in report:
+        lines += _plant_lines(report)
+    if "closed_loop" in report:
+        lines += _closed_loop_lines(report)
+    for name, a in report.get("agreement", {}).items():
+        lines.append(f"agreement {name} ({CONTROLLER}, compiled vs reference plant): largest relative metric "
+                     f"difference {a['largest_relative']:.2e}, largest x/y/psi/v difference "
+                     f"{a['largest_state_difference']:.2e}, same OSQP iterations: {a['same_iterations']}")
+    if "cli" in report:
+        lines += _cli_lines(report)
+    if "controllers" in report:
+        c = report["controllers"]
+        lines += [f"controllers ({c['steps']} timed steps, interleaved step by step, {c['repeats']} run(s)):",
+                  *("  " + line for line in c["table"].splitlines())]
+    return lines
+
+
+def _plant_lines(report: dict) -> list[str]:
     p = report["plant"]
-    lines += ["plant right-hand side (per call, median over batches):",
+    lines = ["plant right-hand side (per call, median over batches):",
               f"  reference (Python) {p['rhs_reference_us']['median']:9.1f} us   compiled (numba) "
               f"{p['rhs_compiled_us']['median']:7.2f} us   ({p['rhs_speedup']:.0f}x)",
               f"  20 ms plant step   {p['step_reference_us']['median']:9.1f} us   compiled         "
@@ -229,10 +252,14 @@ def report_lines(report: dict) -> list[str]:
     if "cold_compile" in jit:
         lines.append(f"  empty cache: compile {jit['cold_compile']['first_plant_s']:.1f} s, then cache load "
                      f"{jit['cache_load']['first_plant_s']:.2f} s")
+    return lines
+
+
+def _closed_loop_lines(report: dict) -> list[str]:
     cl = report["closed_loop"]
     rtf = [r["realtime_factor"] for r in cl["runs"]]
     rtf_cpu = [r["realtime_factor_cpu"] for r in cl["runs"]]
-    lines += [f"closed loop {SCENARIO} / {CONTROLLER} ({cl['runs'][0]['sim_time_s']:.1f} s simulated, "
+    lines = [f"closed loop {SCENARIO} / {CONTROLLER} ({cl['runs'][0]['sim_time_s']:.1f} s simulated, "
               f"{len(rtf)} run(s), whole simulate() calls):",
               f"  real-time factor (wall) median {np.median(rtf):.1f}x (runs {', '.join(f'{x:.1f}' for x in rtf)})"
               f"  target >= {TARGETS['realtime_factor']:g}x: {_verdict(cl['target_met'])}",
@@ -243,19 +270,16 @@ def report_lines(report: dict) -> list[str]:
         lines.append(f"  reference (Python) plant: {ref['realtime_factor']:.1f}x wall, "
                      f"{ref['realtime_factor_cpu']:.1f}x CPU; largest relative metric difference "
                      f"{ref['metric_difference']['largest_relative']:.2e}")
-    for name, a in report.get("agreement", {}).items():
-        lines.append(f"  agreement {name}: largest relative metric difference {a['largest_relative']:.2e}, "
-                     f"largest state difference {a['largest_state_difference']:.2e}, same OSQP iterations: "
-                     f"{a['same_iterations']}")
-    lines.append(f"CLI start-up (median of {report['cli_repeats']}, fresh processes; target < "
-                 f"{TARGETS['cli_start_s']:g} s for --help):")
+    return lines
+
+
+def _cli_lines(report: dict) -> list[str]:
+    lines = [f"CLI start-up (median of {report['cli_repeats']}, fresh processes; target < "
+                 f"{TARGETS['cli_start_s']:g} s for --help):"]
     for name, e in report["cli"].items():
         help_s = "not installed" if e["help_s"] is None else f"{e['help_s']:.2f} s"
         ok = None if e["help_s"] is None else e["help_s"] < TARGETS["cli_start_s"]
         lines.append(f"  {name:<14} --help {help_s:>9} ({_verdict(ok)})   import {e['import_s']:.2f} s")
-    c = report["controllers"]
-    lines += [f"controllers ({c['steps']} timed steps, interleaved step by step, {c['repeats']} run(s)):",
-              *("  " + line for line in c["table"].splitlines())]
     return lines
 
 
@@ -268,6 +292,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--agreement", action="store_true",
                    help="metrics of Cases 1-3 (FT-LTVMPC) with both plants (slow)")
     p.add_argument("--no-cold-compile", action="store_true", help="skip the empty-cache compile measurement")
+    p.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS),
+                   help="parts to run (default: all)")
     return p
 
 
@@ -278,24 +304,29 @@ def main(argv=None) -> int:
     quick = args.quick
     report = {"started": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "quick": quick,
               "load_average_start": [round(x, 2) for x in os.getloadavg()]}
-    report["plant"] = plant_timing(200 if quick else 2000)
-    report["jit"] = jit_timing(cold=not (quick or args.no_cold_compile))
-    runs = closed_loop_runs(1 if quick else args.runs, 4.0 if quick else None)
-    closed = {"runs": runs, "realtime_factor_median": float(np.median([r["realtime_factor"] for r in runs])),
-              "realtime_factor_cpu_median": float(np.median([r["realtime_factor_cpu"] for r in runs]))}
-    closed["target_met"] = None if quick else closed["realtime_factor_median"] >= TARGETS["realtime_factor"]
-    if args.reference:
-        ref = closed_loop_runs(1, 4.0 if quick else None, plant_rhs="python")[0]
-        ref["metric_difference"] = metric_differences(runs[0]["metrics"], ref["metrics"])
-        closed["reference"] = ref
-    report["closed_loop"] = closed
+    sections = set(args.sections)
+    if "plant" in sections:
+        report["plant"] = plant_timing(200 if quick else 2000)
+        report["jit"] = jit_timing(cold=not (quick or args.no_cold_compile))
+    if "closed_loop" in sections:
+        runs = closed_loop_runs(1 if quick else args.runs, 4.0 if quick else None)
+        closed = {"runs": runs, "realtime_factor_median": float(np.median([r["realtime_factor"] for r in runs])),
+                  "realtime_factor_cpu_median": float(np.median([r["realtime_factor_cpu"] for r in runs]))}
+        closed["target_met"] = None if quick else closed["realtime_factor_median"] >= TARGETS["realtime_factor"]
+        if args.reference:
+            ref = closed_loop_runs(1, 4.0 if quick else None, plant_rhs="python")[0]
+            ref["metric_difference"] = metric_differences(runs[0]["metrics"], ref["metrics"])
+            closed["reference"] = ref
+        report["closed_loop"] = closed
     if args.agreement:
         report["agreement"] = agreement()
-    report["cli_repeats"] = 1 if quick else 3
-    report["cli"] = cli_start(["awoisv-sim"] if quick else list(CLIS), report["cli_repeats"])
-    report["controllers"] = controller_timing(60 if quick else 800, 20, 1 if quick else 3,
-                                              ["ltvmpc", "ft-ltvmpc", "nmpc"] if quick else
-                                              ["ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc"])
+    if "cli" in sections:
+        report["cli_repeats"] = 1 if quick else 3
+        report["cli"] = cli_start(["awoisv-sim"] if quick else list(CLIS), report["cli_repeats"])
+    if "controllers" in sections:
+        report["controllers"] = controller_timing(60 if quick else 800, 20, 1 if quick else 3,
+                                                  ["ltvmpc", "ft-ltvmpc", "nmpc"] if quick else
+                                                  ["ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc"])
     report["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
     lines = report_lines(report)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -71,8 +71,8 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
     wheel_cmd, wheel_act, statuses = [], [], []
     s_meas = s_true = scenario.initial.s
     bar = tqdm(total=steps, desc=f"{scenario.name}/{controller}", disable=not progress, leave=False)
+    true = plant.state
     for _ in range(steps):
-        true = plant.state
         s_true, d_true, e_true = path.frenet_state(true.x, true.y, true.psi, s_true)
         if scenario.finished(s_true, true.t):
             break
@@ -98,7 +98,7 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
         wheel_cmd.append(cmd.wheel_angles)
         wheel_act.append(np.asarray(true.delta))
         statuses.append(cmd.status.value)
-        plant.step(cmd.wheel_angles, torque, dt)
+        true = plant.step(cmd.wheel_angles, torque, dt)
         bar.update(1)
     bar.close()
     series = {k: np.asarray(v, dtype=float) for k, v in rows.items()}

@@ -103,9 +103,14 @@ class SpeedProfile:
             out = np.where(s < self.length, out, v)
         return float(out) if out.ndim == 0 else out
 
+    @cached_property
+    def _slope(self) -> np.ndarray:
+        """d(v^2)/ds / 2 per grid interval (m/s^2), computed once (the tables are read-only)."""
+        return 0.5 * np.diff(np.square(self.v)) / np.diff(self.s)
+
     def acceleration(self, s):
         """Feed-forward dv/dt = d(v^2)/ds / 2 in m/s^2 (piecewise constant per grid interval)."""
-        slope = 0.5 * np.diff(np.square(self.v)) / np.diff(self.s)
+        slope = self._slope
         i = np.clip(np.searchsorted(self.s, self._wrap(s), side="right") - 1, 0, slope.size - 1)
         out = slope[i]
         return float(out) if out.ndim == 0 else out

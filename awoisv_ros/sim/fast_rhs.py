@@ -225,3 +225,19 @@ def rk4_steps(s, cmd, torque, h, substeps, c, px, py, axle_static, long_gain, la
         for i in range(_BODY + n, _BODY + 2 * n):
             y[i] = min(max(y[i], -steer_max), steer_max)
     return y
+
+
+def warm_cache() -> float:
+    """Compile (or load) the kernel for the default vehicle and plant; returns the seconds taken."""
+    import time
+
+    from ..vehicle import VehicleParams
+    from .plant import TruthPlant
+
+    t0 = time.perf_counter()
+    TruthPlant(VehicleParams.default(), rhs="numba")
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":
+    print(f"awoisv_ros.sim.fast_rhs: kernel compiled or loaded from numba's cache in {warm_cache():.1f} s")

@@ -159,6 +159,9 @@ class TruthPlant:
             self._kernel_args = (fast_rhs.kernel_constants(self), self._px, self._py,
                                  self._axle_static, self._long_gain, self._lat_gain, self._fz_static)
         self.reset()
+        if self._kernel is not None:  # compile or load the kernel now, not in the first step
+            zeros = np.zeros(n)
+            self._kernel.rk4_steps(self._s, zeros, zeros, config.dt, 1, *self._kernel_args)
 
     # ------------------------------------------------------------------ public API
     def reset(self, x=0.0, y=0.0, psi=0.0, vx=0.0, vy=0.0, r=0.0, delta=None, seed=None) -> PlantState:
