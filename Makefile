@@ -17,6 +17,7 @@ $(STAMP): requirements.txt requirements-test.txt setup.py
 	# wheels of the runtime dependencies for test/install (pip install of the package into a fresh
 	# venv inside the private network namespace, where no index is reachable)
 	$(BIN)/python -m pip download --quiet -d $(VENV)/wheelhouse -r requirements.txt setuptools wheel
+	$(BIN)/python -m awoisv_ros.sim.fast_rhs   # compile the truth plant's kernel into numba's disk cache once
 	touch $(STAMP)
 
 install: $(STAMP)
