@@ -1,6 +1,22 @@
 # ROS 2 parameters of every awoisv_ros node (load with --ros-args --params-file config/nodes.yaml).
 # The controller parameters of mpc_solver are in config/mpc.yaml (shared with the ROS-free core).
 # Units in brackets; every parameter is declared with this type and default in the node's PARAMS table.
+# Fault injection (every node; all off): awoisv_ros/faults, docs/ros.md "Fault injection". Set these
+# per node (e.g. plant_simulator: fault_delay: 0.2 delays /odom) to test the chain's safety rules.
+/**:
+  ros__parameters:
+    fault_seed: 0                            # [-] seed of the fault RNG (same seed, same faults)
+    fault_topics: ["*"]                      # [-] topics of this node the topic faults apply to (* = all but /diagnostics)
+    fault_start: 0.0                         # [s] topic and CAN faults begin this long after the first message or frame (steady clock)
+    fault_drop_rate: 0.0                     # [-] probability that a published message is dropped
+    fault_delay: 0.0                         # [s] added delay of every published message (steady clock)
+    fault_jitter: 0.0                        # [s] extra delay drawn uniformly from [0, fault_jitter]
+    fault_stall_period: 0.0                  # [s] every this long the publisher stalls (0 = never)
+    fault_stall_duration: 0.0                # [s] length of a stall: nothing is published meanwhile
+    fault_stamp_offset: 0.0                  # [s] added to header.stamp of the faulted messages (> 0: future, < 0: past)
+    fault_stamp_offset_count: 0              # [messages] messages per topic that get the stamp offset (0 = every message)
+    can_fault_loss_rate: 0.0                 # [-] probability that a CAN frame this node sends is lost
+    can_fault_corrupt_rate: 0.0              # [-] probability that a CAN frame this node sends has one payload bit flipped
 path_preprocessor:
   ros__parameters:
     scenario: case3                          # [-] scenario name (config/scenarios) or scenario YAML file

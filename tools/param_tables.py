@@ -26,8 +26,14 @@ def _value(v) -> str:
     return str(v).lower() if isinstance(v, bool) else str(v)
 
 
+FAULTS = "fault injection (every node)"
+
+
 def table(node: str) -> str:
-    params = importlib.import_module(f"awoisv_ros.nodes.{node}").PARAMS
+    if node == FAULTS:
+        params = importlib.import_module("awoisv_ros.nodes.faults").FAULT_PARAMS
+    else:
+        params = importlib.import_module(f"awoisv_ros.nodes.{node}").PARAMS
     rows = ["| parameter | type | unit | default | meaning |", "| --- | --- | --- | --- | --- |"]
     for p in params:
         rows.append(f"| `{p.name}` | {p.type_name} | {p.unit} | `{_value(p.default)}` | "
@@ -37,8 +43,8 @@ def table(node: str) -> str:
 
 def render_into(text: str) -> str:
     """README text with each '#### <node>' section's table replaced by the generated one."""
-    for node in NODES:
-        pattern = re.compile(rf"(#### {node}\n(?:(?!\| parameter).*\n)*?)(\| parameter \|.*\n(?:\|.*\n)*)")
+    for node in (*NODES, FAULTS):
+        pattern = re.compile(rf"(#### {re.escape(node)}\n(?:(?!\| parameter).*\n)*?)(\| parameter \|.*\n(?:\|.*\n)*)")
         if not pattern.search(text):
             raise ValueError(f"README.md: no parameter table under '#### {node}'")
         text = pattern.sub(lambda m, n=node: m.group(1) + table(n) + "\n", text, count=1)
@@ -61,7 +67,7 @@ def main(argv=None) -> int:
     if args.write:
         README.write_text(updated)
         return 0
-    print("\n\n".join(f"#### {n}\n\n{table(n)}" for n in NODES))
+    print("\n\n".join(f"#### {n}\n\n{table(n)}" for n in (*NODES, FAULTS)))
     return 0
 
 

@@ -22,7 +22,7 @@ from msg_bridge.bus import SUPPORTED_INTERFACES
 
 from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
-from . import qos
+from . import faults, qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .params import Param, config_path, declare, one_of, positive
 from .runtime import main_for
@@ -50,7 +50,7 @@ class CanBridgeNode(Node):
         self.p = p = declare(self, PARAMS)
         vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
         self.names = cv.wheel_joint_names(vehicle.n_axles)
-        self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+        self.bus = faults.wrap_bus(self, open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"]))
         self.sender = SteeringCommandSender(self.bus, vehicle.n_axles, max_steer_rad=vehicle.steer_max,
                                             send_timeout_s=p["send_timeout"])
         self.timeout_ns = int(p["watchdog_periods"] * p["control_period"] * 1e9)

@@ -41,7 +41,7 @@ from ..frenet import load_scenario
 from ..sim import DEFAULT_PLANT_FILE, PlantConfig, SpeedController, TruthPlant
 from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
-from . import qos
+from . import faults, qos
 from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, WARN, DiagnosticReporter, status_values
 from .params import Param, config_path, declare, non_negative, one_of, positive
 from .runtime import main_for
@@ -237,7 +237,7 @@ class PlantSimulatorNode(Node):
         self.failure = ""
         self.bus = None
         if p["command_source"] == "can":
-            self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+            self.bus = faults.wrap_bus(self, open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"]))
             ecu = SteeringEcu(self.vehicle.n_axles, p["control_period"], p["ecu_timeout_periods"],
                               max_steer_rad=self.vehicle.steer_max, safe_decel_mps2=p["ecu_safe_deceleration"])
             self.link = CanCommandLink(self.bus, ecu)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from . import intra_process
+from . import faults, intra_process
 
 HIGH_RATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
@@ -90,10 +90,12 @@ def recorder_qos(topic: Topic) -> QoSProfile:
 
 def publisher(node, name: str):
     """Publisher of a table topic with its type and QoS (with in-process hand-over when the
-    topic's publisher is composed with subscribers, see intra_process.py)."""
+    topic's publisher is composed with subscribers, see intra_process.py, and the node's topic
+    faults when fault injection is on, see faults.py)."""
     topic = TOPICS[name]
     pub = node.create_publisher(topic.msg_class, name, topic.qos)
-    return intra_process.LocalPublisher(pub, name) if intra_process.is_local(name) else pub
+    pub = intra_process.LocalPublisher(pub, name) if intra_process.is_local(name) else pub
+    return faults.wrap_publisher(node, pub, name)   # the publisher itself unless a fault is set
 
 
 def subscription(node, name: str, callback):

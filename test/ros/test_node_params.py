@@ -10,12 +10,14 @@ pytest.importorskip("rclpy")
 from awoisv_ros.control import MpcConfig  # noqa: E402
 from awoisv_ros.nodes import (  # noqa: E402
     can_bridge, mpc_solver, path_preprocessor, plant_simulator, recorder, wheel_angles)
+from awoisv_ros.nodes.faults import FAULT_PARAMS  # noqa: E402
 from awoisv_ros.nodes.params import MPC_FILE, NODES_FILE  # noqa: E402
 from awoisv_ros.nodes.qos import TOPICS  # noqa: E402
 
 TABLES = {"path_preprocessor": path_preprocessor.PARAMS, "mpc_solver": mpc_solver.NODE_PARAMS,
           "wheel_angles": wheel_angles.PARAMS, "can_bridge": can_bridge.PARAMS,
           "plant_simulator": plant_simulator.PARAMS, "recorder": recorder.PARAMS}
+ALL_NODES = "/**"   # the fault-injection parameters every node declares (awoisv_ros/nodes/faults.py)
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -27,8 +29,8 @@ def _same_type(value, default) -> bool:
 
 def test_nodes_yaml_lists_every_declared_parameter_with_its_type():
     data = yaml.safe_load(NODES_FILE.read_text())
-    assert set(data) == set(TABLES)
-    for node, params in TABLES.items():
+    assert set(data) == set(TABLES) | {ALL_NODES}
+    for node, params in {**TABLES, ALL_NODES: FAULT_PARAMS}.items():
         values = data[node]["ros__parameters"]
         assert set(values) == {p.name for p in params}, node
         for p in params:
@@ -38,7 +40,7 @@ def test_nodes_yaml_lists_every_declared_parameter_with_its_type():
 
 def test_nodes_yaml_comments_give_a_unit_for_every_parameter():
     lines = NODES_FILE.read_text().splitlines()
-    for params in TABLES.values():
+    for params in (*TABLES.values(), FAULT_PARAMS):
         for p in params:
             text = "\n".join(lines)
             assert f"[{p.unit}]" in text and p.unit, p.name
