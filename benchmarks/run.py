@@ -10,7 +10,7 @@ import importlib
 import importlib.util
 from pathlib import Path
 
-BENCHMARKS = ("benchmarks.controller_bench", "benchmarks.ros_latency")
+BENCHMARKS = ("benchmarks.controller_bench", "benchmarks.horizon_lookup", "benchmarks.ros_latency")
 
 
 def _available(module: str) -> bool:

@@ -1,6 +1,5 @@
 """Tests for awoisv_ros.frenet: reference paths, projection, horizon lookup, speed profiles."""
 import math
-import time
 import warnings
 
 import numpy as np
@@ -216,17 +215,6 @@ def test_horizon_on_closed_path_wraps_and_heading_stays_continuous():
     h = path.horizon(path.length - 2.0, 4.0, 0.25, 20)
     assert np.all((h.s >= 0.0) & (h.s < path.length))
     np.testing.assert_allclose(np.diff(h.psi_path), 4.0 * 0.25 / R, atol=1e-9)
-
-
-def test_horizon_lookup_is_fast():
-    path = sine_path()
-    best = math.inf
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for k in range(200):
-            path.horizon(1.0 + 0.5 * k, 5.0, 0.25, 20)
-        best = min(best, (time.perf_counter() - t0) / 200)
-    assert best < 50e-6
 
 
 # ---------------------------------------------------------------- speed profile

@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -158,17 +157,15 @@ def test_recorder_node_records_raw_messages_and_the_latched_path(ros, tmp_path):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_recorder_process_closes_the_bag_on_signal(tmp_path, sig):
+def test_recorder_process_closes_the_bag_on_signal(tmp_path, sig, ros, collect, diags):
     bag = tmp_path / "sig"
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN_ID + 1))
+    diag = collect(ros.node("signal_test"), qos.DIAGNOSTICS)
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN_ID))
     proc = subprocess.Popen([sys.executable, "-m", "awoisv_ros.nodes.recorder", "--ros-args",
                              "-p", f"bag_path:={bag}"], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
-        deadline = time.monotonic() + 30
-        while not (bag / "sig_0.mcap").exists() and not any(bag.glob("*.mcap")):
-            assert time.monotonic() < deadline, "recorder did not open its bag"
-            time.sleep(0.1)
-        time.sleep(0.5)
+        # ready signal: the recorder's periodic status arrives once its process spins
+        assert ros.spin_until(lambda: diags(diag, "recorder: recording"), 60.0), "recorder never reported"
         proc.send_signal(sig)
         out, _ = proc.communicate(timeout=20)
     finally:

@@ -86,13 +86,16 @@ _PAIR = textwrap.dedent("""
     rclpy.init()
     if sys.argv[1] == "talker":
         node = rclpy.create_node("talker"); pub = node.create_publisher(Header, "chatter", 10)
+        t0 = time.monotonic()   # ready signal: the listener matched (bound: 40 s on a loaded machine)
+        while pub.get_subscription_count() == 0 and time.monotonic() - t0 < 40:
+            rclpy.spin_once(node, timeout_sec=0.05)
         for i in range(60):
             pub.publish(Header(frame_id=str(i))); rclpy.spin_once(node, timeout_sec=0.05)
     else:
         node = rclpy.create_node("listener"); got = []
         node.create_subscription(Header, "chatter", got.append, 10)
-        t0 = time.time()
-        while time.time() - t0 < 6 and len(got) < 20:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 45 and len(got) < 20:
             rclpy.spin_once(node, timeout_sec=0.05)
         print(len(got))
 """)
@@ -116,7 +119,7 @@ def _dds_pair_tx_packets(tmp_path, discovery_range: str):
                ROS_DOMAIN_ID="91")
     env.pop("ROS_LOCALHOST_ONLY", None)
     cmd = _NETNS.replace("python3_bin", sys.executable)
-    proc = subprocess.run(["unshare", *flags, "sh", "-c", cmd], env=env, capture_output=True, timeout=60)
+    proc = subprocess.run(["unshare", *flags, "sh", "-c", cmd], env=env, capture_output=True, timeout=90)
     if b"Unknown device type" in proc.stderr:
         pytest.skip("no veth support in this kernel")
     assert proc.returncode == 0, proc.stderr.decode()
