@@ -24,6 +24,7 @@ CONSOLE_SCRIPTS = [
     ("awoisv-bench", "awoisv_ros.closed_loop.bench:main"),
     ("awoisv-model-study", "awoisv_ros.studies.cli:main"),
     ("awoisv-tube-synthesis", "awoisv_ros.closed_loop.tube_synthesis:main"),
+    ("awoisv-fault-campaign", "awoisv_ros.faults.campaign:main"),
 ]
 
 setup(

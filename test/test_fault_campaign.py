@@ -1,0 +1,102 @@
+"""awoisv-fault-campaign: the classification rules on given evidence, a unit-level class end to
+end, the table; benchmarks.soak's scenario and RSS slope (no long runs here)."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from awoisv_ros.faults import campaign as fc
+
+
+def _hil_ev(**kw):
+    ev = {"duration": 10.0, "timeout": 120.0, "wall_s": 30.0, "finished": True, "ok": True, "sim_time_s": 10.0,
+          "deaths": [], "exit_codes": {}, "errors": [], "n_errors": 0, "tracebacks": [],
+          "metrics": {"lateral_error_max_m": 0.2}, "plant": {"ticks": 500},
+          "bag": {"readable": True, "messages": 5000},
+          "can": {"drive_cmd": 500, "drive_cycles": 480, "safe_stop_cycles": 0, "drive_after_first_safe_stop": 0}}
+    ev.update(kw)
+    return ev
+
+
+def test_worst_orders_the_outcomes():
+    assert fc.worst("safe", "silent", "clear-error") == "silent"
+    assert fc.worst("unsafe", "crash") == "crash"
+
+
+@pytest.mark.parametrize("expect, change, outcome", [
+    ("tolerate", {}, "safe"),
+    ("detect", {}, "silent"),                                           # fault nobody reported
+    ("tolerate", {"sim_time_s": 5.0}, "silent"),                        # 'finished', exit 0, too early
+    ("detect", {"deaths": [{"process": "mpc_solver", "exit_code": 1}]}, "crash"),
+    ("detect", {"tracebacks": ["mpc_solver.log: RCLError"]}, "crash"),
+    ("detect", {"finished": False, "ok": False, "wall_s": 120.0, "sim_time_s": 3.0}, "hang"),
+    ("detect", {"bag": {"readable": False, "error": "no footer"}}, "data-loss"),
+    ("detect", {"n_errors": 2, "can": {"drive_cmd": 500, "drive_cycles": 300, "safe_stop_cycles": 200,
+                                       "drive_after_first_safe_stop": 150}}, "unsafe"),
+    ("detect", {"n_errors": 2, "ok": False, "can": {"drive_cmd": 500, "drive_cycles": 100, "safe_stop_cycles": 400,
+                                                    "drive_after_first_safe_stop": 0}}, "safe"),
+    ("detect", {"can": {"drive_cmd": 10, "drive_cycles": 10, "safe_stop_cycles": 0,
+                        "drive_after_first_safe_stop": 0}}, "silent"),  # the bus went quiet
+    ("tolerate", {"metrics": {"lateral_error_max_m": 3.0}}, "unsafe"),  # tracking lost without an error
+    ("tolerate", {"n_errors": 1, "ok": False, "finished": False, "sim_time_s": 6.0}, "clear-error"),
+])
+def test_hil_classification(expect, change, outcome):
+    assert fc.judge_hil(_hil_ev(**change), expect).outcome == outcome
+
+
+def test_refused_or_crashed_runner():
+    assert fc.judge_hil({"refused": "speed 25 m/s above the CAN range"}, "detect").outcome == "clear-error"
+    assert fc.judge_hil({"runner_crash": "KeyError: x"}, "detect").outcome == "crash"
+
+
+@pytest.mark.parametrize("result, outcome", [
+    ({"exit": None, "wall_s": 60, "traceback": False, "tail": []}, "hang"),
+    ({"exit": 1, "wall_s": 1, "traceback": True, "tail": ["ValueError: x"]}, "crash"),
+    ({"exit": -11, "wall_s": 1, "traceback": False, "tail": []}, "crash"),
+    ({"exit": 0, "wall_s": 1, "traceback": False, "tail": []}, "silent"),
+    ({"exit": 2, "wall_s": 1, "traceback": False, "tail": ["mpc_solver: parameter osqp_max_iter = 0"]},
+     "clear-error"),
+])
+def test_refusal_classification(result, outcome):
+    assert fc.judge_refusal("x", result).outcome == outcome
+
+
+def test_unit_class_end_to_end_writes_its_row(tmp_path):
+    assert fc.run_case("ecu_frozen_counter", tmp_path, quick=True) == 0
+    row = json.loads((tmp_path / "result.json").read_text())
+    assert row["outcome"] in fc.OUTCOMES and row["item"] == 4
+    d = row["details"]
+    # the verdict follows from the counted evidence
+    assert (row["outcome"] == "unsafe") == (d["driving_periods"] > 3)
+    assert str(d["driving_periods"]) in row["evidence"]
+
+
+def test_table_counts_every_outcome():
+    rows = [{"name": "a", "item": 1, "level": "unit", "outcome": "safe", "evidence": "x|y"},
+            {"name": "b", "item": 2, "level": "hil", "outcome": "unsafe", "evidence": "z"}]
+    text = fc.table(rows)
+    assert "| a | 1 | unit | **safe** | x/y |" in text and "unsafe 1" in text and "safe 1" in text
+
+
+def test_every_class_of_the_issue_is_registered_and_listed():
+    items = {c.item for c in fc.CASES}
+    assert set(range(1, 17)) <= items          # items 1-16 of issue 11
+    out = subprocess.run([sys.executable, "-m", "awoisv_ros.faults.campaign", "--list"], capture_output=True,
+                         text=True, check=True).stdout
+    assert all(c.name in out for c in fc.CASES)
+
+
+def test_soak_scenario_outlasts_the_run_and_rss_slope():
+    pytest.importorskip("rclpy")   # benchmarks.soak imports the HIL runner
+    from awoisv_ros.frenet import load_scenario
+    from benchmarks.soak import RssSampler, looped_case3
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as d:
+        scenario = load_scenario(looped_case3(Path(d), 3.0))
+    assert scenario.nominal_duration > 180.0 and scenario.max_time > 180.0
+    sampler = RssSampler(10.0)
+    sampler.samples = {"node[1]": [(t, 100.0 + 2.0 * t / 3600.0) for t in range(0, 600, 10)]}
+    m = sampler.slopes(warmup=60.0)["node[1]"]
+    assert m["slope_mb_per_h"] == pytest.approx(2.0, abs=0.01) and m["samples"] == 60
