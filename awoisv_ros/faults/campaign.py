@@ -293,9 +293,13 @@ def case_config_errors(ctx: Context) -> Verdict:
                                                                          str(binary)), 60)))
     verdicts.append(judge_refusal("unwritable bag_path", run_process(
         _node_cmd("recorder", "-p", "bag_path:=/proc/awoisv_bag"), 60)))
-    verdicts.append(judge_refusal("awoisv-sim unwritable --out", run_process(
-        _py("-m", "awoisv_ros.closed_loop.cli", "--scenario", "case1", "--out", "/proc/awoisv_out"),
-        120 if ctx.quick else 600)))
+    r = run_process(_py("-m", "awoisv_ros.closed_loop.cli", "--scenario", "case1", "--out", "/proc/awoisv_out"),
+                    120 if ctx.quick else 600)
+    v = judge_refusal("awoisv-sim unwritable --out", r)
+    if v.outcome in ("clear-error", "hang") and r["wall_s"] > 20:   # validated only after simulating
+        v = Verdict("data-loss", f"awoisv-sim unwritable --out: not refused up front, the simulation ran "
+                                 f"{r['wall_s']:.0f} s and its results are lost ({v.evidence})", r)
+    verdicts.append(v)
     return combine(verdicts)
 
 

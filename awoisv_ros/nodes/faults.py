@@ -89,11 +89,13 @@ class FaultyPublisher:
             self._later_on_thread(msg, decision.delay)
 
     def _later_on_executor(self, msg, delay: float) -> None:
-        timer = None
+        timer, pending = None, [msg]
 
-        def fire():
+        def fire():      # once: a periodic rclpy timer, cancelled at its first call
+            timer.cancel()
             self._node.destroy_timer(timer)
-            self._publisher.publish(msg)
+            if pending:
+                self._publisher.publish(pending.pop())
 
         timer = self._node.create_timer(delay, fire, clock=_STEADY)
 

@@ -89,7 +89,8 @@ def test_delayed_in_process_messages_arrive_later_on_the_executor_as_copies(ros)
             pub.publish(m)
         assert got == []                          # not handed over synchronously: delayed
         assert ros.spin_until(lambda: len(got) == 5)
-        assert sorted(int(m.pose.pose.position.x) for m in got) == list(range(5))
+        ros.spin_for(0.3)                         # the one-shot timers fire once: no duplicates
+        assert len(got) == 5 and sorted(int(m.pose.pose.position.x) for m in got) == list(range(5))
         assert all(g is not m for g in got for m in msgs)    # copies: the publisher may refill its own
         assert pub.counts["delayed"] == 5
     finally:
