@@ -233,11 +233,18 @@ def _py(*args: str) -> list[str]:
     return [sys.executable, *args]
 
 
-def run_process(cmd: list[str], limit: float, cwd: Path | None = None, env: dict | None = None) -> dict:
-    """Run cmd with a wall limit; exit code (None: killed at the limit), output tail, traceback?"""
+def run_process(cmd: list[str], limit: float, cwd: Path | None = None, env: dict | None = None,
+                memory_gb: float | None = None) -> dict:
+    """Run cmd with a wall limit (and an address-space cap of memory_gb, for size bombs on a
+    shared machine); exit code (None: killed at the limit), output tail, traceback?"""
+    def cap():
+        if memory_gb:
+            import resource
+            size = int(memory_gb * 2**30)
+            resource.setrlimit(resource.RLIMIT_AS, (size, size))
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=cwd,
-                            env=env, start_new_session=True)
+                            env=env, start_new_session=True, preexec_fn=cap)
     try:
         out, _ = proc.communicate(timeout=limit)
         code = proc.returncode
@@ -250,11 +257,16 @@ def run_process(cmd: list[str], limit: float, cwd: Path | None = None, env: dict
             "tail": text.strip().splitlines()[-3:] if text.strip() else []}
 
 
-def judge_refusal(label: str, r: dict) -> Verdict:
-    """Bad input that must be refused: a nonzero exit with a message and no traceback."""
+START_LIMIT = 30.0   # s: a node that is still running this long after its start took the input
+
+
+def judge_refusal(label: str, r: dict, running: str = "hang") -> Verdict:
+    """Bad input that must be refused: a nonzero exit with a message and no traceback. A process
+    still running at its limit is `running` ('silent' for a node start: it accepted the input)."""
     line = (r["tail"][-1] if r["tail"] else "")[:160]
     if r["exit"] is None:
-        return Verdict("hang", f"{label}: still running at the {r['wall_s']:.0f} s limit", r)
+        what = "accepted: still running" if running == "silent" else "still running"
+        return Verdict(running, f"{label}: {what} at the {r['wall_s']:.0f} s limit", r)
     if r["traceback"] or r["exit"] < 0:
         return Verdict("crash", f"{label}: traceback/exit {r['exit']}: {line}", r)
     if r["exit"] == 0:
@@ -286,15 +298,16 @@ def case_config_errors(ctx: Context) -> Verdict:
     for label, text in files.items():
         f = d / (label.replace(" ", "_").replace(".", "") + ".yaml")
         f.write_text(text)
-        verdicts.append(judge_refusal(label, run_process(_node_cmd("mpc_solver", "--params-file", str(f)), 60)))
+        verdicts.append(judge_refusal(label, run_process(_node_cmd("mpc_solver", "--params-file", str(f)),
+                                                         START_LIMIT), "silent"))
     binary = d / "binary.yaml"
     binary.write_bytes(bytes(range(256)) * 4)
     verdicts.append(judge_refusal("binary file", run_process(_node_cmd("mpc_solver", "--params-file",
-                                                                         str(binary)), 60)))
+                                                                         str(binary)), START_LIMIT), "silent"))
     verdicts.append(judge_refusal("unwritable bag_path", run_process(
-        _node_cmd("recorder", "-p", "bag_path:=/proc/awoisv_bag"), 60)))
+        _node_cmd("recorder", "-p", "bag_path:=/proc/awoisv_bag"), START_LIMIT), "silent"))
     r = run_process(_py("-m", "awoisv_ros.closed_loop.cli", "--scenario", "case1", "--out", "/proc/awoisv_out"),
-                    120 if ctx.quick else 600)
+                    60 if ctx.quick else 600)
     v = judge_refusal("awoisv-sim unwritable --out", r)
     if v.outcome in ("clear-error", "hang") and r["wall_s"] > 20:   # validated only after simulating
         v = Verdict("data-loss", f"awoisv-sim unwritable --out: not refused up front, the simulation ran "
@@ -317,14 +330,14 @@ def case_nonsense_values(ctx: Context) -> Verdict:
         f = d / f"vehicle_{label}.yaml"
         f.write_text(yaml.safe_dump(data))
         verdicts.append(judge_refusal(f"vehicle {label}", run_process(
-            _node_cmd("mpc_solver", "-p", f"vehicle_file:={f}"), 60)))
+            _node_cmd("mpc_solver", "-p", f"vehicle_file:={f}"), START_LIMIT), "silent"))
 
     vehicle("mass_string", "mass", "1e4")
     vehicle("mass_true", "mass", True)
     vehicle("mass_1e308", "mass", 1e308)
     vehicle("track_1e-9", "track", 1e-9)
     for label, arg in (("safe_deceleration 0", "safe_deceleration:=0.0"), ("mpc_period 1e6", "mpc_period:=1e6")):
-        verdicts.append(judge_refusal(label, run_process(_node_cmd("mpc_solver", "-p", arg), 60)))
+        verdicts.append(judge_refusal(label, run_process(_node_cmd("mpc_solver", "-p", arg), START_LIMIT), "silent"))
     scen = yaml.safe_load((Path(DEFAULT_VEHICLE_FILE).parent / "scenarios" / "case1.yaml").read_text())
     for label, change in (("kappa 1e6", {"segments": [{"type": "arc", "radius": 1e-6, "direction": "left",
                                                         "angle_deg": 90.0}]}),
@@ -332,8 +345,9 @@ def case_nonsense_values(ctx: Context) -> Verdict:
                           ("ds 1e-7", {"ds": 1e-7})):
         f = d / f"scenario_{label.replace(' ', '_')}.yaml"
         f.write_text(yaml.safe_dump({**scen, **change}))
+        # a size bomb may also stall the start-up: still running = accepted (no bound on sizes)
         verdicts.append(judge_refusal(f"scenario {label}", run_process(
-            _node_cmd("path_preprocessor", "-p", f"scenario:={f}"), 60)))
+            _node_cmd("path_preprocessor", "-p", f"scenario:={f}"), 2 * START_LIMIT, memory_gb=4.0), "silent"))
     return combine(verdicts)
 
 
