@@ -11,8 +11,9 @@ only at the very start and end), long enough for `minutes` of wall time, and rep
   `--sample-period` s, with its least-squares slope in MB/h after the first `--warmup` s (target:
   flat, i.e. no growth that would add up over a long run; the figure is printed next to the
   spread of the samples so the slope can be judged against the noise);
-- the bag: readable from start to end, and the message count of each periodic topic next to the
-  plant's period count.
+- the bag: readable from start to end, the message count of each periodic topic next to the
+  plant's period count, and the /odom samples path_preprocessor received that the bag lacks
+  (samples lost by the recorder).
 Writes soak.json into --out. A benchmark, not a test: the figures depend on the machine's load.
 """
 from __future__ import annotations
@@ -155,6 +156,12 @@ def soak(minutes: float, out_dir: Path, compose_tracker: bool, sample_period: fl
         run = read_run(result.bag)
         bag.update(readable=True, counts={t: run.counts.get(t, 0) for t in PERIODIC_TOPICS},
                    count_minus_ticks={t: run.counts.get(t, 0) - ticks for t in PERIODIC_TOPICS})
+        pre_file = run_dir / "path_preprocessor_stats.json"
+        odom = run.get("/odom")
+        if pre_file.is_file() and odom is not None:   # what the tracker got that the bag lacks
+            received = set(json.loads(pre_file.read_text()).get("odom_stamp_ns", []))
+            bag["odom_received_by_tracker"] = len(received)
+            bag["odom_received_by_tracker_not_in_bag"] = len(received - set(odom.stamp_ns.tolist()))
     except Exception as exc:    # an unreadable bag is a finding of the soak, reported as such
         bag.update(readable=False, error=f"{type(exc).__name__}: {exc}")
     return {
@@ -201,7 +208,9 @@ def main(argv=None) -> int:
               f"{m['samples']} samples)")
     bag = r["bag"]
     if bag.get("readable"):
-        print(f"soak: bag readable; count - periods per topic: {bag['count_minus_ticks']}")
+        print(f"soak: bag readable; count - periods per topic: {bag['count_minus_ticks']}; /odom samples the "
+              f"tracker received but the bag lacks: {bag.get('odom_received_by_tracker_not_in_bag')} of "
+              f"{bag.get('odom_received_by_tracker')}")
     else:
         print(f"soak: bag NOT readable: {bag.get('error')}")
     for d in r["deaths"]:
