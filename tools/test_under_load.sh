@@ -18,7 +18,10 @@ stop_loops() { for p in $pids; do kill "$p" 2>/dev/null; done; wait 2>/dev/null;
 trap 'stop_loops; exit 130' INT TERM
 echo "test_under_load: $loops busy loops running (pids$pids); make test $*"
 start=$(date +%s)
-make test "$@"
+# started from a background shell, SIGINT may be ignored here and in every child, which would
+# void the suite's signal tests: run make with SIGINT back at its default
+python3 -c 'import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); os.execvp("make", sys.argv[1:])' \
+    make test "$@"
 rc=$?
 stop_loops
 trap - INT TERM

@@ -969,8 +969,16 @@ BY_NAME = {c.name: c for c in CASES}
 
 
 # ---------------------------------------------------------------------------------------- driver
+def _default_sigint() -> None:
+    """Started from a background shell, this process may have SIGINT ignored, and its children
+    would inherit that (the signal classes and every SIGINT stop would then be void): restore it."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def run_case(name: str, out: Path, quick: bool) -> int:
     """Child side: run one class, write out/result.json."""
+    _default_sigint()
     case = BY_NAME[name]
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
@@ -999,6 +1007,11 @@ def run_campaign(out: Path, quick: bool, names: list[str]) -> list[dict]:
         print(f"fault-campaign: {name} (issue 11 item {case.item}, {case.level}) ...", flush=True)
         cmd = [sys.executable, "-m", "awoisv_ros.faults.campaign", "--case", name, "--out", str(d)]
         r = run_process(cmd + (["--quick"] if quick else []), limit)
+        for pid in _processes_with(str(d)):     # processes of this class left behind (e.g. at the limit)
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         res = d / "result.json"
         if res.is_file():
             row = json.loads(res.read_text())
@@ -1040,6 +1053,7 @@ def main(argv=None) -> int:
         return 0
     if not args.out:
         ap.error("--out DIR is required")
+    _default_sigint()
     if args.case:
         return run_case(args.case, Path(args.out), args.quick)
     names = args.only.split(",") if args.only else [c.name for c in CASES]
