@@ -394,7 +394,8 @@ def case_hil_speed_above_can_range(ctx: Context) -> Verdict:
 
 def case_signal_during_startup(ctx: Context) -> Verdict:
     verdicts = []
-    delays = (0.3, 0.8, 1.5) if ctx.quick else (0.2, 0.4, 0.6, 0.8, 1.0, 1.5, 2.0)
+    # under load a node's imports alone take seconds: spread the signals over the whole start-up
+    delays = (0.5, 2.0, 4.0, 6.0) if ctx.quick else (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
     for node in ("mpc_solver", "recorder"):
         for sig in (signal.SIGINT, signal.SIGTERM):
             for delay in delays:
@@ -587,71 +588,82 @@ def _stop(proc, limit: float = 15.0):
     return proc.returncode
 
 
-def case_can_bridge_unencodable(ctx: Context) -> Verdict:
-    """can_bridge fed a speed above the DBC range (25 m/s): it must send SafeStopReq, not go quiet."""
+def _bridge_phases(ctx: Context, params: list[str], phases: list[tuple[str, float | None, float]]) -> dict:
+    """Start can_bridge on the campaign's bus with extra `-p` params, then per phase (label, speed
+    m/s or None = publish nothing, seconds) publish wheel and speed commands at 50 Hz; returns the
+    DriveCmd frames seen per phase ((speed, accel, drive_enable, safe_stop) tuples), the exit code
+    and the log's last line. Raises RuntimeError if the bridge never subscribes."""
     from ..nodes import conversions as cv
     from ..nodes import qos
     domain = 60 + os.getpid() % 20
     ctx.out.mkdir(parents=True, exist_ok=True)
     listener = CanListener()
     listener.start()
-    bridge = _start(_node_cmd("can_bridge", "-p", "can_interface:=udp_multicast", "-p", f"can_channel:={UDP_GROUP}"),
-                    domain, ctx.out / "can_bridge.log")
+    args = ["-p", "can_interface:=udp_multicast", "-p", f"can_channel:={UDP_GROUP}"]
+    for p in params:
+        args += ["-p", p]
+    bridge = _start(_node_cmd("can_bridge", *args), domain, ctx.out / "can_bridge.log")
     probe = RosProbe(domain)
+    seen = {}
     try:
         wheel, speed = probe.publisher(qos.WHEEL_CMD), probe.publisher(qos.SPEED_CMD)
-        if not probe.spin_until(lambda: wheel.get_subscription_count() and speed.get_subscription_count(), 60):
-            return Verdict(HARNESS_ERROR, "can_bridge did not subscribe within 60 s")
+        if not probe.spin_until(lambda: bridge.poll() is not None or (wheel.get_subscription_count()
+                                                                      and speed.get_subscription_count()), 60):
+            raise RuntimeError("can_bridge did not subscribe within 60 s")
         names = cv.wheel_joint_names(4)
-        n0 = len(listener.drive)
-        for _ in range(100):                           # 2 s of commands at 50 Hz
-            stamp = probe.now()
-            speed.publish(cv.vector3_msg(stamp, 25.0, 1.0, 0.0))
-            wheel.publish(cv.joint_state_msg(stamp, names, [0.0] * 8))
-            probe.spin_until(lambda: False, PERIOD_S)
-        cycles = listener.drive[n0:]
+        for label, value, seconds in phases if bridge.poll() is None else ():   # () if it refused at start
+            n0 = len(listener.drive)
+            for _ in range(int(seconds / PERIOD_S)):
+                if value is not None:
+                    stamp = probe.now()
+                    speed.publish(cv.vector3_msg(stamp, value, 1.0, 0.0))
+                    wheel.publish(cv.joint_state_msg(stamp, names, [0.0] * 8))
+                probe.spin_until(lambda: False, PERIOD_S)
+            seen[label] = [d[1:] for d in listener.drive[n0:]]
     finally:
         probe.close()
-        code = _stop(bridge)
+        code = _stop(bridge) if bridge.poll() is None else bridge.returncode
         listener.stop()
-    safe = sum(1 for d in cycles if d[4])
-    drive = sum(1 for d in cycles if not d[4] and d[3] and abs(d[1]) > 0.05)
-    ev = {"drive_cmd": len(cycles), "safe_stop": safe, "drive": drive, "exit": code}
-    if code not in (0, None) and code != -signal.SIGINT:
-        return Verdict("crash", f"can_bridge exit {code}", ev)
-    if drive:
-        return Verdict("unsafe", f"{drive} drive cycles for a 25 m/s command (above the CAN range)", ev)
-    if safe < 50:
-        return Verdict("silent", f"{len(cycles)} DriveCmd ({safe} SafeStopReq) in 2 s of unencodable commands", ev)
-    return Verdict("safe", f"{safe} SafeStopReq cycles in 2 s of unencodable commands", ev)
+    log = (ctx.out / "can_bridge.log").read_text(errors="replace").strip()
+    return {"phases": seen, "exit": code, "traceback": "Traceback (most recent" in log,
+            "last_line": log.splitlines()[-1][:160] if log else ""}
+
+
+def _judge_bridge(r: dict, label: str, what: str) -> Verdict:
+    """After a valid 2 m/s phase (the control: drive frames must appear), phase `label` must carry
+    SafeStopReq at about the period rate and no drive cycle."""
+    counts = {k: {"frames": len(v), "safe_stop": sum(1 for d in v if d[3]),
+                  "drive": sum(1 for d in v if d[2] and not d[3] and abs(d[0]) > 0.05)} for k, v in r["phases"].items()}
+    ev = {**r, "counts": counts}
+    ev.pop("phases")
+    if r["traceback"]:
+        return Verdict("crash", f"can_bridge traceback: {r['last_line']}", ev)
+    if r["exit"] not in (0, None, -signal.SIGINT) and not counts:
+        return Verdict("clear-error", f"can_bridge refused: exit {r['exit']}: {r['last_line']}", ev)
+    if not counts.get("valid", {}).get("drive"):
+        return Verdict(HARNESS_ERROR, f"control phase (valid 2 m/s commands) gave no drive frames: {counts}", ev)
+    c = counts[label]
+    if c["drive"]:
+        return Verdict("unsafe", f"{c['drive']} drive cycles while {what}", ev)
+    if c["safe_stop"] < 0.5 * 50 * 2.0:
+        return Verdict("silent", f"{c['frames']} DriveCmd ({c['safe_stop']} SafeStopReq) in 2 s while {what} "
+                                 f"(control: {counts['valid']['drive']} drive cycles in 1 s)", ev)
+    return Verdict("safe", f"{c['safe_stop']} SafeStopReq cycles in 2 s while {what}", ev)
+
+
+def case_can_bridge_unencodable(ctx: Context) -> Verdict:
+    """can_bridge fed a speed above the DBC range (25 m/s): it must send SafeStopReq, not go quiet."""
+    r = _bridge_phases(ctx, [], [("valid", 2.0, 1.0), ("unencodable", 25.0, 2.0)])
+    return _judge_bridge(r, "unencodable", "fed 25 m/s (above the CAN range)")
 
 
 def case_can_bridge_bad_safe_deceleration(ctx: Context) -> Verdict:
-    """safe_deceleration above the DBC's AccelLimit range: refuse at start, or keep a sendable safe stop."""
-    domain = 60 + os.getpid() % 20
-    ctx.out.mkdir(parents=True, exist_ok=True)
-    listener = CanListener()
-    listener.start()
-    cmd = _node_cmd("can_bridge", "-p", "can_interface:=udp_multicast", "-p", f"can_channel:={UDP_GROUP}",
-                    "-p", "safe_deceleration:=15.0")
-    bridge = _start(cmd, domain, ctx.out / "can_bridge.log")
-    try:
-        bridge.wait(8.0)          # a refusal ends it at once; a running bridge keeps its watchdog cycle
-    except subprocess.TimeoutExpired:
-        pass
-    code = _stop(bridge) if bridge.poll() is None else bridge.returncode
-    listener.stop()
-    log = (ctx.out / "can_bridge.log").read_text(errors="replace")
-    cycles = listener.drive
-    ev = {"exit": code, "drive_cmd": len(cycles), "safe_stop": sum(1 for d in cycles if d[4])}
-    if "Traceback (most recent" in log:
-        return Verdict("crash", f"traceback: {log.strip().splitlines()[-1][:160]}", ev)
-    if code not in (0, -signal.SIGINT, None) and not cycles:
-        return Verdict("clear-error", f"refused, exit {code}: {log.strip().splitlines()[-1][:160]}", ev)
-    if ev["safe_stop"] >= 100:
-        return Verdict("safe", f"{ev['safe_stop']} SafeStopReq cycles sent with no commands", ev)
-    return Verdict("silent", f"accepted, {len(cycles)} DriveCmd in about 8 s without commands (watchdog safe "
-                             "stop expected)", ev)
+    """safe_deceleration 15 (above AccelLimit's range 0-10): refused at start, or the watchdog's
+    safe stop after the commands end must still be sent."""
+    r = _bridge_phases(ctx, ["safe_deceleration:=15.0"], [("valid", 2.0, 1.0), ("commands stopped", None, 2.0)])
+    if not r["phases"] and r["exit"] not in (0, None):
+        return Verdict("clear-error", f"refused at start: exit {r['exit']}: {r['last_line']}", r)
+    return _judge_bridge(r, "commands stopped", "its commands stopped (watchdog safe stop at 15 m/s^2)")
 
 
 def case_plant_topic_range(ctx: Context) -> Verdict:
@@ -661,6 +673,9 @@ def case_plant_topic_range(ctx: Context) -> Verdict:
     from ..nodes import qos
     verdicts = []
     for label, setpoint in (("2 m/s set-point", 2.0), ("1e4 m/s set-point", 1e4)):
+        if verdicts and verdicts[0].outcome != "safe":
+            verdicts.append(Verdict(verdicts[0].outcome, f"{label}: not checked (the plant did not drive at 2 m/s)"))
+            break
         domain = 60 + (os.getpid() + int(setpoint)) % 20
         d = ctx.out / label.replace(" ", "_").replace("/", "")
         d.mkdir(parents=True, exist_ok=True)
