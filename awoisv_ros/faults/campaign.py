@@ -451,16 +451,20 @@ def case_recorder_kill9(ctx: Context) -> Verdict:
 def case_full_disk(ctx: Context) -> Verdict:
     mnt = ctx.out / "tiny_disk"
     mnt.mkdir(parents=True, exist_ok=True)
-    script = (f"mount -t tmpfs -o size=600k awoisv_full {mnt} && exec {sys.executable} -m awoisv_ros.hil.runner "
-              f"--duration {ctx.sim_duration} --out {mnt}")
+    script = (f"mount -t tmpfs -o size=600k awoisv_full {mnt} || exit 90; {sys.executable} -m awoisv_ros.hil.runner "
+              f"--duration {ctx.sim_duration} --out {mnt}; rc=$?; "
+              f"if ls {mnt}/*/hil_summary.json >/dev/null 2>&1; then echo SUMMARY_PRESENT; "
+              f"else echo SUMMARY_MISSING; fi; exit $rc")
     r = run_process(["unshare", "-m", "sh", "-c", script], 120 if ctx.quick else 300)
     if r["exit"] is None:
         return Verdict("hang", f"still running at the {r['wall_s']:.0f} s limit", r)
     text = "\n".join(r["tail"])
-    if "mount" in text and r["exit"] and "awoisv" not in text:
+    if r["exit"] == 90:
         return Verdict(HARNESS_ERROR, f"could not make a small tmpfs: {text[:160]}", r)
-    summaries = list(mnt.glob("*/hil_summary.json"))   # the tmpfs is gone with its namespace
-    r["summary_outside_namespace"] = bool(summaries)
+    tail = [line for line in r["tail"] if not line.startswith("SUMMARY_")]
+    r["tail"] = tail or [""]
+    if "SUMMARY_MISSING" in text:
+        return Verdict("data-loss", f"no hil_summary.json on the full disk; exit {r['exit']}: {tail[-1][:160] if tail else ''}", r)
     if r["traceback"]:
         return Verdict("crash", f"traceback, exit {r['exit']}: {text[-200:]}", r)
     if r["exit"] == 0:
