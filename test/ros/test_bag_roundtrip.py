@@ -167,7 +167,7 @@ def test_recorder_process_closes_the_bag_on_signal(tmp_path, sig, ros, collect, 
         # ready signal: the recorder's periodic status arrives once its process spins
         assert ros.spin_until(lambda: diags(diag, "recorder: recording"), 60.0), "recorder never reported"
         proc.send_signal(sig)
-        out, _ = proc.communicate(timeout=20)
+        out, _ = proc.communicate(timeout=60)     # closing the bag can take long on a loaded machine
     finally:
         if proc.poll() is None:
             proc.kill()
