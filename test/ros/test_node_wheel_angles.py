@@ -30,11 +30,14 @@ def _setup(ros, collect, **params):
     return node, pubs, out, diag
 
 
-def _motion(ros, pubs, speed: float):
+def _motion(ros, pubs, speed: float, node):
+    """Publish a measured speed and a set-point and wait until the node has both (a ready
+    signal, not a fixed sleep: delivery takes longer on a loaded machine)."""
     stamp = cv.stamp_from_ns(0)
     pubs[qos.SPEED_CMD].publish(cv.vector3_msg(stamp, speed, 1.0, 0.0))
     pubs[qos.ODOM].publish(cv.odometry_msg(stamp, "odom", "base_link", 0, 0, 0, speed, 0, 0))
-    ros.spin_for(0.1)
+    assert ros.spin_until(lambda: node.set_point is not None and node.set_point.speed == speed
+                          and abs(node.speed - speed) < 1e-9, 10.0), "speed and odometry not received"
 
 
 def _steer(ros, pubs, out, theta, beta, t_ns):
@@ -49,7 +52,7 @@ def _steer(ros, pubs, out, theta, beta, t_ns):
 def test_angles_follow_the_icr_geometry_then_the_rate_limit(ros, collect):
     node, pubs, out, _ = _setup(ros, collect)
     NS = ros.now_ns()
-    _motion(ros, pubs, 3.0)
+    _motion(ros, pubs, 3.0, node)
     pos = VehicleParams.default().wheel_positions
     angles, _ = _steer(ros, pubs, out, 0.05, 0.1, NS)
     np.testing.assert_allclose(angles, kinematics.wheel_angles(0.05, 0.1, pos), atol=1e-12)
@@ -66,7 +69,7 @@ def test_angles_follow_the_icr_geometry_then_the_rate_limit(ros, collect):
 def test_angles_are_clipped_to_the_range(ros, collect):
     node, pubs, out, _ = _setup(ros, collect, angle_limit=0.3, steer_rate_max=100.0)
     NS = ros.now_ns()
-    _motion(ros, pubs, 3.0)
+    _motion(ros, pubs, 3.0, node)
     angles, _ = _steer(ros, pubs, out, 0.0, 0.5, NS)        # crabbing at 0.5 rad: every wheel at 0.5
     np.testing.assert_allclose(angles, 0.3, atol=1e-12)
     assert node.clipped == 1
@@ -75,15 +78,15 @@ def test_angles_are_clipped_to_the_range(ros, collect):
 def test_standstill_holds_the_wheels_until_motion_is_demanded(ros, collect):
     node, pubs, out, _ = _setup(ros, collect, steer_rate_max=100.0)
     NS = ros.now_ns()
-    _motion(ros, pubs, 2.0)
+    _motion(ros, pubs, 2.0, node)
     first, _ = _steer(ros, pubs, out, 0.02, 0.1, NS)
-    _motion(ros, pubs, 0.0)                                   # stopped, set-point 0
+    _motion(ros, pubs, 0.0, node)                                   # stopped, set-point 0
     held, _ = _steer(ros, pubs, out, -0.05, -0.3, NS + 200_000_000)
     np.testing.assert_array_equal(held, first)
     assert node.held == 1
-    _motion(ros, pubs, 0.0)
+    _motion(ros, pubs, 0.0, node)
     pubs[qos.SPEED_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(0), 0.3, 1.0, 0.0))  # creep demanded
-    ros.spin_for(0.1)
+    assert ros.spin_until(lambda: node.set_point.speed == 0.3, 10.0)
     moved, _ = _steer(ros, pubs, out, -0.05, -0.3, NS + 400_000_000)
     np.testing.assert_allclose(moved, kinematics.wheel_angles(-0.05, -0.3, VehicleParams.default().wheel_positions))
 
@@ -91,7 +94,7 @@ def test_standstill_holds_the_wheels_until_motion_is_demanded(ros, collect):
 def test_nan_command_is_dropped_and_counted_then_steer_cmd_goes_stale(ros, collect, diags):
     node, pubs, out, diag = _setup(ros, collect)
     NS = ros.now_ns()
-    _motion(ros, pubs, 3.0)
+    _motion(ros, pubs, 3.0, node)
     _steer(ros, pubs, out, 0.0, 0.0, NS)
     n = len(out)
     pubs[qos.STEER_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(NS + 20_000_000), float("nan"), 0.0))
