@@ -34,7 +34,7 @@ from awoisv_ros.bag.reader import read_run
 from awoisv_ros.frenet import load_scenario
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.runner import HilOptions, run_hil
-from awoisv_ros.nodes.params import CONFIG_DIR
+from awoisv_ros.resources import config_file
 from benchmarks.ros_latency import missed_by_cause
 
 PERIOD_MS = 20.0
@@ -46,7 +46,7 @@ PERIODIC_TOPICS = ("/odom", "/awoisv/ground_truth", "/awoisv/wheel_state", "/awo
 def looped_case3(directory: Path, minutes: float) -> Path:
     """Case 3's segments repeated so the scenario lasts longer than `minutes` (its time limit
     `minutes` + 1 min); returns the scenario file."""
-    base = yaml.safe_load((CONFIG_DIR / "scenarios" / "case3.yaml").read_text())
+    base = yaml.safe_load(config_file("scenarios/case3.yaml").read_text())
     lap = load_scenario("case3").nominal_duration
     laps = max(1, math.ceil(minutes * 60.0 / lap) + 1)
     data = {**base, "name": "case3_looped", "description": f"Case 3's path {laps} times end to end (soak)",

@@ -1,11 +1,11 @@
 """Tests for the scenario files config/scenarios/*.yaml and awoisv_ros.frenet.load_scenario."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from awoisv_ros.frenet import available_scenarios, load_scenario, scenario_dirs
-from awoisv_ros.frenet.scenario import SOURCE_SCENARIO_DIR
 from awoisv_ros.kinematics import MotionMode, motion_mode, wheel_angles
 from awoisv_ros.vehicle import VehicleParams
 
@@ -14,6 +14,8 @@ E_PSI_MAX = math.radians(30.0)      # rad, paper: reference relative heading wit
 STEER_RATE_MAX = math.radians(90.0)  # rad/s, SPEC: wheel steering rate bound
 R_MAX = 0.3                          # rad/s, SPEC: yaw-rate bound
 CASES = ("case1", "case2", "case3")
+
+SOURCE_SCENARIO_DIR = Path(__file__).resolve().parents[1] / "config" / "scenarios"
 
 
 @pytest.fixture(scope="module")
@@ -144,6 +146,9 @@ def test_load_scenario_errors_inheritance_and_ament_prefix(tmp_path, monkeypatch
     (share / "custom.yaml").write_text(
         "name: custom\nspeed: 2.0\ninitial: {d: 0.5, e_psi_deg: 10.0}\n"
         "segments: [{type: straight, length: 10.0}]\n")
+    index = tmp_path / "prefix" / "share" / "ament_index" / "resource_index" / "packages"
+    index.mkdir(parents=True)
+    (index / "awoisv_ros").write_text("")   # the ament index entry colcon installs
     monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path / "prefix"))
     sc = load_scenario("custom")
     assert sc.nominal_duration == pytest.approx(5.0)

@@ -318,10 +318,11 @@ def case_config_errors(ctx: Context) -> Verdict:
 
 def case_nonsense_values(ctx: Context) -> Verdict:
     import yaml
-    from ..vehicle import DEFAULT_VEHICLE_FILE
+    from ..resources import config_file
+    from ..vehicle import default_vehicle_file
     d = ctx.out / "files"
     d.mkdir(parents=True, exist_ok=True)
-    base = yaml.safe_load(Path(DEFAULT_VEHICLE_FILE).read_text())
+    base = yaml.safe_load(default_vehicle_file().read_text())
     verdicts = []
 
     def vehicle(label, key, value):
@@ -338,7 +339,7 @@ def case_nonsense_values(ctx: Context) -> Verdict:
     vehicle("track_1e-9", "track", 1e-9)
     for label, arg in (("safe_deceleration 0", "safe_deceleration:=0.0"), ("mpc_period 1e6", "mpc_period:=1e6")):
         verdicts.append(judge_refusal(label, run_process(_node_cmd("mpc_solver", "-p", arg), START_LIMIT), "silent"))
-    scen = yaml.safe_load((Path(DEFAULT_VEHICLE_FILE).parent / "scenarios" / "case1.yaml").read_text())
+    scen = yaml.safe_load(config_file("scenarios/case1.yaml").read_text())
     for label, change in (("kappa 1e6", {"segments": [{"type": "arc", "radius": 1e-6, "direction": "left",
                                                         "angle_deg": 90.0}]}),
                           ("1e6 m path", {"segments": [{"type": "straight", "length": 1e6}]}),

@@ -9,7 +9,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from awoisv_ros.nodes import conversions as cv  # noqa: E402
 from awoisv_ros.nodes import faults, intra_process, qos  # noqa: E402
-from awoisv_ros.nodes.params import NODES_FILE  # noqa: E402
+from awoisv_ros.nodes.params import nodes_file  # noqa: E402
 from msg_bridge import open_bus  # noqa: E402
 from msg_bridge.faulty_bus import FaultyBus  # noqa: E402
 
@@ -26,7 +26,7 @@ def _odom(k: int):
 
 
 def test_nodes_yaml_leaves_faults_off_and_the_publisher_unwrapped(ros):
-    node = _node(ros, "plain", cli_args=["--ros-args", "--params-file", str(NODES_FILE)])
+    node = _node(ros, "plain", cli_args=["--ros-args", "--params-file", str(nodes_file())])
     pub = qos.publisher(node, qos.ODOM)
     assert not faults.node_spec(node).enabled
     assert not isinstance(pub, faults.FaultyPublisher)          # zero cost when off
