@@ -28,7 +28,7 @@ from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
-from . import qos
+from . import faults, qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .params import Param, config_path, declare, one_of, positive
 from .runtime import main_for
@@ -67,7 +67,8 @@ class CanBridgeNode(Node):
         # socketcan filters in the kernel: only the ECU's IDs reach Python
         filters = ([{"can_id": i, "can_mask": 0x7FF, "extended": False} for i in sorted(ECU_TX_IDS)]
                    if p["can_interface"] == "socketcan" else None)
-        self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"], can_filters=filters)
+        self.bus = faults.wrap_bus(self, open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"],
+                                                  can_filters=filters))
         self.sender = SteeringCommandSender(self.bus, vehicle.n_axles, max_steer_rad=vehicle.steer_max,
                                             send_timeout_s=p["send_timeout"], security=security)
         self.timeout_ns = int(p["watchdog_periods"] * p["control_period"] * 1e9)

@@ -44,7 +44,7 @@ from ..sim import PlantConfig, SpeedController, TruthPlant
 from ..sim.config import PLANT_FILE
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
-from . import qos
+from . import faults, qos
 from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, WARN, DiagnosticReporter, status_values
 from .params import Param, config_path, declare, non_negative, one_of, positive
 from .runtime import main_for
@@ -288,7 +288,7 @@ class PlantSimulatorNode(Node):
         self.failure = ""
         self.bus = None
         if p["command_source"] == "can":
-            self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+            self.bus = faults.wrap_bus(self, open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"]))
             security = security_from_params(p["can_security"], p["can_key_file"])
             ecu = SteeringEcu(self.vehicle.n_axles, p["control_period"], p["ecu_timeout_periods"],
                               rearm_cycles=p["ecu_rearm_cycles"], max_steer_rad=self.vehicle.steer_max,
