@@ -21,6 +21,7 @@ CONSOLE_SCRIPTS = [
     ("awoisv-report", "awoisv_ros.bag.report:main"),
     ("awoisv-sim", "awoisv_ros.closed_loop.cli:main"),
     ("awoisv-cases", "awoisv_ros.closed_loop.cases:main"),
+    ("awoisv-campaign", "awoisv_ros.closed_loop.campaign:main"),
     ("awoisv-bench", "awoisv_ros.closed_loop.bench:main"),
     ("awoisv-model-study", "awoisv_ros.studies.cli:main"),
     ("awoisv-tube-synthesis", "awoisv_ros.closed_loop.tube_synthesis:main"),

@@ -10,6 +10,8 @@ mpc_solver:
     r_diag: [19.1, 19.1]                   # weights on [theta_R, beta_R] (1/rad^2)
     pf_diag: [0.0, 3.3, 3.9, 0.0, 0.0]     # terminal weights, as q_diag
     input_reference: feedforward   # feedforward: R weighs u - u_ff(kappa, e_psi_ref); absolute: R weighs u
+    actuator_model: none           # none: inputs act at once (the paper) | lag: steering lag state (vehicle steer_time_constant, steer_rate_max) predicted over its dead time
+    delay_compensation_steps: 0    # control periods of transport delay predicted forward over the inputs already sent (0 = off, the paper)
     beta_band: 0.17453292519943295 # rad, |beta - beta_R| <= 10 deg (soft)
     r_max: 0.3                     # rad/s, |r| bound (soft)
     steer_rate_max: 1.5707963267948966  # rad/s, wheel steering rate bound (90 deg/s)

@@ -4,10 +4,14 @@ Per control step (50 Hz): noisy plant measurement -> Frenet state (projection wi
 s as hint) -> reference over the horizon -> controller.step -> wheel-angle commands to the plant's
 steering actuators; the speed loop follows the scenario's speed profile (or brakes to standstill
 on a safe-stop command). Errors are recorded from the true state.
+An optional transport delay (`transport_delay_steps` control periods: computation + bus) holds
+every command in a delay line before it reaches the plant; `plant_vehicle` lets the truth plant
+use other vehicle data (e.g. steering lag or rate) than the controller's vehicle file.
 """
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,13 +53,20 @@ class ClosedLoopResult:
 
 def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
              mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
-             duration: float | None = None, progress: bool = True) -> ClosedLoopResult:
+             duration: float | None = None, progress: bool = True,
+             plant_vehicle: VehicleParams | None = None,
+             transport_delay_steps: int = 0) -> ClosedLoopResult:
     """Run `controller` on `scenario` against the truth plant until the scenario ends (or
-    `duration` s). Deterministic for a given plant seed."""
+    `duration` s). Deterministic for a given plant seed. The controller uses `vehicle`, the plant
+    `plant_vehicle` (default: the same); each command reaches the plant `transport_delay_steps`
+    control periods after it was computed (0: in the same period)."""
     vehicle = vehicle or VehicleParams.default()
     cfg = mpc_config or MpcConfig.from_yaml()
+    if isinstance(transport_delay_steps, bool) or int(transport_delay_steps) != transport_delay_steps \
+            or transport_delay_steps < 0:
+        raise ValueError(f"transport_delay_steps: must be an integer >= 0, got {transport_delay_steps!r}")
     ctrl = make_controller(controller, vehicle, cfg)
-    plant = TruthPlant(vehicle, plant_config or PlantConfig.from_yaml())
+    plant = TruthPlant(plant_vehicle or vehicle, plant_config or PlantConfig.from_yaml())
     speed_loop = SpeedController(vehicle)
     path, profile = scenario.path, scenario.speed_profile
     x0, y0, psi0 = scenario.initial_pose()
@@ -67,6 +78,9 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
     rows = {k: [] for k in SERIES}
     wheel_cmd, wheel_act, statuses = [], [], []
     s_meas = s_true = scenario.initial.s
+    # commands sent but not yet applied, oldest first: the plant holds its initial wheel angles
+    in_transit = deque([(np.asarray(plant.state.delta, dtype=float), np.zeros(vehicle.n_wheels))]
+                       * int(transport_delay_steps))
     bar = tqdm(total=steps, desc=f"{scenario.name}/{controller}", disable=not progress, leave=False)
     for _ in range(steps):
         true = plant.state
@@ -95,7 +109,8 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
         wheel_cmd.append(cmd.wheel_angles)
         wheel_act.append(np.asarray(true.delta))
         statuses.append(cmd.status.value)
-        plant.step(cmd.wheel_angles, torque, dt)
+        in_transit.append((cmd.wheel_angles, torque))
+        plant.step(*in_transit.popleft(), dt)
         bar.update(1)
     bar.close()
     series = {k: np.asarray(v, dtype=float) for k, v in rows.items()}

@@ -27,6 +27,8 @@ class MpcConfig:
     r_diag: tuple = (19.1, 19.1)
     pf_diag: tuple = (0.0, 3.3, 3.9, 0.0, 0.0)
     input_reference: str = "feedforward"
+    actuator_model: str = "none"
+    delay_compensation_steps: int = 0
     beta_band: float = math.radians(10.0)
     r_max: float = 0.3
     steer_rate_max: float = math.radians(90.0)
@@ -65,6 +67,12 @@ class MpcConfig:
             raise ValueError(f"controller: must be one of {CONTROLLER_NAMES}, got {self.controller!r}")
         if self.input_reference not in ("feedforward", "absolute"):
             raise ValueError(f"input_reference: feedforward or absolute, got {self.input_reference!r}")
+        if self.actuator_model not in ("none", "lag"):
+            raise ValueError(f"actuator_model: none or lag, got {self.actuator_model!r}")
+        if isinstance(self.delay_compensation_steps, bool) or not isinstance(self.delay_compensation_steps, int) \
+                or self.delay_compensation_steps < 0:
+            raise ValueError("delay_compensation_steps: an integer >= 0 (control periods), "
+                             f"got {self.delay_compensation_steps!r}")
         if self.feedback_gain not in ("paper", "lqr"):
             raise ValueError(f"feedback_gain: paper or lqr, got {self.feedback_gain!r}")
         for name, size in _VECTOR_SIZES.items():

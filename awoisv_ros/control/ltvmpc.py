@@ -16,6 +16,7 @@ import numpy as np
 from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
 from .config import MpcConfig
+from .delay import DeadTimePredictor, shift_reference
 from .discretization import zoh
 from .prediction_model import NX, FrenetModel
 from .qp import MpcQp, QpWeights
@@ -98,6 +99,9 @@ class LtvMpc:
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self._wheel_pos = vehicle.wheel_positions
         self._zoh_steps = np.array([cfg.mpc_period, cfg.control_period])   # s
+        self.dead_time = DeadTimePredictor(cfg.delay_compensation_steps, cfg.actuator_model, cfg.control_period,
+                                           vehicle.steer_time_constant, vehicle.steer_rate_max,
+                                           self._wheel_pos)
         self.reset()
 
     def reset(self) -> None:
@@ -106,6 +110,7 @@ class LtvMpc:
         self.wheel_angles = np.zeros(self.vehicle.n_wheels)
         self._speed = 0.0
         self.plan = FallbackPlan(self.cfg.max_fallback_steps)
+        self.dead_time.reset()
 
     # ---- hooks for the tube variants ------------------------------------------------------------
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
@@ -143,13 +148,17 @@ class LtvMpc:
         cfg, n = self.cfg, self.n
         v = self._speed = float(meas.v)
         x_meas = self._low_speed_measurement(meas.as_array(), v)
+        kappa = np.asarray(ref.kappa, dtype=float)[:n + 1]
+        e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
+        if self.dead_time.active:
+            x_meas = self._predict_dead_time(x_meas, float(kappa[0]), v)
+            shift = self.dead_time.window / cfg.mpc_period
+            kappa, e_ref = shift_reference(kappa, shift), shift_reference(e_ref, shift)
         x_init = self._initial_state(x_meas)
         s0 = x_init[S]
         x_init = x_init.copy()
         x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
         u_lin = self._project(self._previous_input())
-        kappa = np.asarray(ref.kappa, dtype=float)[:n + 1]
-        e_ref = np.asarray(ref.e_psi_ref, dtype=float)[:n + 1]
         f0, a, b = self.model.linearize_point(x_init, u_lin, float(kappa[0]), v)
         c = f0 - a @ x_init - b @ u_lin
         ad, bd, cd = zoh(a, b, c, self._zoh_steps)
@@ -196,6 +205,16 @@ class LtvMpc:
         return self._emit(u, status, sol, t0, reason, predicted)
 
     # ---- helpers ---------------------------------------------------------------------------------
+    def _predict_dead_time(self, x: np.ndarray, kappa0: float, v: float) -> np.ndarray:
+        """The measurement predicted over the dead-time window (delay.py) with the inputs acting in
+        it: per control period, the model linearised at the current (x, u) and ZOH-discretised."""
+        step = [self.cfg.control_period]
+        for u in self.dead_time.window_inputs(self.u_applied):
+            f0, a, b = self.model.linearize_point(x, u, kappa0, v)
+            ad, bd, cd = zoh(a, b, f0 - a @ x - b @ u, step)
+            x = ad[0] @ x + bd[0] @ u + cd[0]
+        return x
+
     def _low_speed_measurement(self, x: np.ndarray, v: float) -> np.ndarray:
         """Below the model's hand-over speed the measured sideslip (the angle of a near-zero, noisy
         velocity) and yaw rate carry no information: blend them, with the same weight as the
@@ -215,6 +234,7 @@ class LtvMpc:
     def _emit(self, u, status, sol, t0, reason, predicted) -> Command:
         delta = kinematics.wheel_angles_unchecked(u[0], u[1], self._wheel_pos, previous=self.wheel_angles)
         self.u_applied, self.wheel_angles = u, delta
+        self.dead_time.sent(u)
         e, e_fb = self._tube_info()
         return Command(float(u[0]), float(u[1]), delta, status, sol.iterations, sol.solve_time_s,
                        time.perf_counter() - t0, reason, False, sol.slack_max if sol.ok else 0.0,
@@ -222,6 +242,7 @@ class LtvMpc:
 
     def _safe_command(self, reason, status, t0, sol=None) -> Command:
         """Hold the last wheel angles and ask for deceleration to standstill."""
+        self.dead_time.sent(self.u_applied)
         return Command(float(self.u_applied[0]), float(self.u_applied[1]), self.wheel_angles.copy(),
                        status, sol.iterations if sol else 0, sol.solve_time_s if sol else 0.0,
                        time.perf_counter() - t0, reason, True)

@@ -28,6 +28,7 @@ from .watchdog import DropCounter, FreshnessWatchdog
 CONTROLLER_UNITS = {
     "controller": "-", "control_period": "s", "mpc_period": "s", "horizon": "stages",
     "q_diag": "1/m^2, 1/rad^2", "r_diag": "1/rad^2", "pf_diag": "1/m^2, 1/rad^2", "input_reference": "-",
+    "actuator_model": "-", "delay_compensation_steps": "periods",
     "beta_band": "rad", "r_max": "rad/s", "steer_rate_max": "rad/s", "input_limit": "rad", "losm_margin": "m",
     "terminal_d": "m", "terminal_e_psi": "rad", "slack_quadratic": "-", "slack_linear": "-",
     "osqp_eps_abs": "-", "osqp_eps_rel": "-", "osqp_max_iter": "iterations", "accept_residual": "-",
