@@ -51,6 +51,7 @@ class MpcConfig:
     k_e: tuple = (0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02)
     noise_bound: tuple = (0.0, 0.075, 0.022, 0.022, 0.009)
     tube_reset_factor: float = 3.0
+    nominal_correction_time: float = 0.0
     max_tightening: float = 0.5
     kalman_process_var: tuple = (1e-3, 1e-3, 3e-4, 3e-4, 3e-4)
     kalman_measurement_var: tuple = (0.0056, 0.0056, 0.00048, 0.00048, 0.000081)
@@ -91,6 +92,9 @@ class MpcConfig:
         if 0 < self.integral_leak_time < self.control_period:
             raise ValueError("integral_leak_time: 0 (pure integrators) or >= control_period, "
                              f"got {self.integral_leak_time}")
+        if 0 < self.nominal_correction_time < self.control_period:
+            raise ValueError("nominal_correction_time: 0 (off) or >= control_period, "
+                             f"got {self.nominal_correction_time}")
         if self.horizon < 2 or int(self.horizon) != self.horizon:
             raise ValueError(f"horizon: integer >= 2 required, got {self.horizon}")
         if not 0 < self.control_period <= self.mpc_period:

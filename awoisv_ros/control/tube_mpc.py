@@ -12,6 +12,10 @@ E (beta band, r, input box, LoSM bound). The s component is re-centred every ste
 on it); the whole nominal state is re-centred on the measurement when some |e_i| exceeds
 `tube_reset_factor` times (tube half-width + measurement noise bound M_e): a large disturbance or
 the start of a run; the filter is reset with it. The model is linearised about the nominal input.
+With `nominal_correction_time` T_c > 0 the nominal state is also pulled towards the measurement
+every step, x_bar += (T / T_c) e on (d, e_psi, beta, r) (a low-pass of the measurement: the noise
+is averaged over about T_c, while a mismatch the slow tube feedback cannot absorb no longer lets
+x_bar drift from the plant); the filter's transition includes the correction.
 """
 from __future__ import annotations
 
@@ -56,6 +60,9 @@ class TubeLtvMpc(LtvMpc):
         self._decay = integrator_decay(self.cfg.control_period, self.cfg.integral_leak_time)
         self._noise_bound = np.asarray(self.cfg.noise_bound)[1:]   # (d, e_psi, beta, r)
         self._theta_margin_cap = self.cfg.max_tightening * np.arctan(1.0 / self._losm_h)   # rad
+        lam = self.cfg.control_period / self.cfg.nominal_correction_time if self.cfg.nominal_correction_time else 0.0
+        self._correction = np.array([0.0, lam, lam, lam, lam])   # s is re-centred anyway
+        self._keep = np.diag(1.0 - self._correction)             # the error left after the correction
         self.resets = 0
 
     def reset(self) -> None:
@@ -91,6 +98,8 @@ class TubeLtvMpc(LtvMpc):
             self.x_bar = x_meas.copy()
             self.resets += 1
             self._reset_filter()
+        elif self._correction.any():
+            self.x_bar += self._correction * (x_meas - self.x_bar)
         self._e = x_meas - self.x_bar
         return self.x_bar.copy()
 
@@ -103,7 +112,7 @@ class TubeLtvMpc(LtvMpc):
             u_i = np.abs(k_i @ self.z).max()
             if u_i > self.cfg.integral_limit:
                 self.z *= self.cfg.integral_limit / u_i
-        self._drive = self._bd_c @ (k_i @ self.z)   # the integral input's effect on the next e
+        self._drive = self._keep @ (self._bd_c @ (k_i @ self.z))   # the integral input's effect on the next e
         return self.gain @ np.concatenate([self._e_fb, self.z])
 
     def _tightening(self, losm_b: float) -> dict:
@@ -125,7 +134,7 @@ class TubeLtvMpc(LtvMpc):
 
     def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
         self.u_bar = np.asarray(u_nominal, dtype=float).copy()
-        self._a_e_next, self._bd_c = ad_c + bd_c @ self.gain[:, :5], bd_c
+        self._a_e_next, self._bd_c = self._keep @ (ad_c + bd_c @ self.gain[:, :5]), bd_c
         self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
 
     def _tube_info(self):

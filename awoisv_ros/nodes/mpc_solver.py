@@ -35,7 +35,7 @@ CONTROLLER_UNITS = {
     "osqp_time_limit": "s", "feedback_gain": "-", "feedback_input_weight": "-",
     "feedback_integral_weight": "1/(m s)^2, 1/(rad s)^2", "integral_limit": "rad", "integral_leak_time": "s",
     "k_e": "rad/m, rad/rad, rad s/rad",
-    "noise_bound": "m, rad, rad/s", "tube_reset_factor": "-", "max_tightening": "-",
+    "noise_bound": "m, rad, rad/s", "tube_reset_factor": "-", "nominal_correction_time": "s", "max_tightening": "-",
     "kalman_process_var": "m^2, rad^2, rad^2/s^2", "kalman_measurement_var": "m^2, rad^2, rad^2/s^2",
     "hysteresis": "m, rad, rad/s", "max_abs_d": "m", "max_abs_r": "rad/s", "max_abs_speed": "m/s",
     "safe_deceleration": "m/s^2", "max_fallback_steps": "steps",
