@@ -1,56 +1,99 @@
 """The paper's qualitative findings in closed loop against the truth plant (mismatched parameters,
-magic-formula tires, load transfer, steering actuators, Table 3 measurement noise), reduced size:
-the first 22 s of Case 2 at 5 m/s (lead-in, heading ramp to 30 deg, first curvature wave) and the
-first 40 s of Case 3."""
+magic-formula tires, load transfer, steering actuators, Table 3 measurement noise), checked over
+several noise seeds as win rates, on reduced-size runs: the first 22 s of Case 2 at 5 m/s (lead-in,
+heading ramp to 30 deg, first curvature wave), the first 40 s of Case 3 (start from standstill,
++20 deg diagonal, first turn) and the first 14 s of Case 1 at 8 m/s against a plant with 30 % softer
+tires.
+
+Rule: a ranking claim holds when the controller wins it (paired, same seed) on at least WIN_SHARE
+of the seeds; a bound holds when it holds on every seed. A paper claim that does not hold by this
+rule is checked as not holding, and docs/results.md says so: the tests fail when the outcome
+changes either way, and no outcome rests on one seed. Which claims fail was known before this file
+was written, from runs of the same code on the same seeds: the independent check of issue 13 (Case 3,
+first 40 s, seeds 0-3: FT-LTVMPC's lateral median -, +7, +67, +84 % against LTVMPC's) and the
+campaign of docs/results.md (Case 1 at 8 m/s with the stiffness x0.7, seeds 0-1: FT-LTVMPC's max
+lateral error 2.2x LTVMPC's).
+"""
+import numpy as np
 import pytest
 
 from awoisv_ros.closed_loop.runner import simulate
 from awoisv_ros.frenet import load_scenario
+from awoisv_ros.sim import PlantConfig
 
-DURATION = 22.0  # s, Case 2
+CASE2_DURATION = 22.0  # s
 CASE3_DURATION = 40.0  # s
+CASE1_DURATION = 14.0  # s
+CASE2_SEEDS = (0, 1)
+CASE3_SEEDS = (0, 1, 2, 3)
+CASE1_SEEDS = (0, 1)
+WIN_SHARE = 0.75
+SOFT_TIRES = 0.7       # x the plant file's cornering-stiffness scale
+
+
+def _runs(scenario_name, controllers, seeds, duration, speed=None, **plant_changes):
+    scenario = load_scenario(scenario_name, speed=speed)
+    plant = PlantConfig.from_yaml()
+    plant = plant.with_changes(**{k: getattr(plant, k) * v for k, v in plant_changes.items()})
+    return {seed: {name: simulate(scenario, name, plant_config=plant.with_changes(seed=seed),
+                                  duration=duration, progress=False).metrics for name in controllers}
+            for seed in seeds}
+
+
+def win_rate(runs, name, base, key) -> float:
+    """Share of seeds on which `name` has a lower `key` than `base` (paired: same seed)."""
+    return float(np.mean([by[name][key] < by[base][key] for by in runs.values()]))
 
 
 @pytest.fixture(scope="module")
-def runs():
-    scenario = load_scenario("case2")
-    return {name: simulate(scenario, name, duration=DURATION, progress=False).metrics
-            for name in ("cmpc", "ltvmpc", "t-ltvmpc", "ft-ltvmpc")}
+def case2():
+    return _runs("case2", ("cmpc", "ltvmpc", "t-ltvmpc", "ft-ltvmpc"), CASE2_SEEDS, CASE2_DURATION)
 
 
-def test_cmpc_cannot_track_the_heading_reference(runs):
+@pytest.fixture(scope="module")
+def case3():
+    return _runs("case3", ("ltvmpc", "t-ltvmpc", "ft-ltvmpc"), CASE3_SEEDS, CASE3_DURATION)
+
+
+@pytest.fixture(scope="module")
+def case1_soft():
+    return _runs("case1", ("ltvmpc", "ft-ltvmpc"), CASE1_SEEDS, CASE1_DURATION, speed=8.0,
+                 cornering_stiffness_scale=SOFT_TIRES)
+
+
+def test_cmpc_cannot_track_the_heading_reference_on_every_seed(case2):
     # the reference relative heading reaches 30 deg; C-MPC keeps the body on the path tangent
-    assert runs["cmpc"]["heading_error_max_deg"] > 15.0
-    assert runs["cmpc"]["heading_error_median_deg"] > 3 * runs["ltvmpc"]["heading_error_median_deg"]
+    for by in case2.values():
+        assert by["cmpc"]["heading_error_max_deg"] > 15.0
+        assert by["cmpc"]["heading_error_median_deg"] > 3 * by["ltvmpc"]["heading_error_median_deg"]
 
 
 @pytest.mark.parametrize("name", ["ltvmpc", "t-ltvmpc", "ft-ltvmpc"])
-def test_vbr_controllers_track_lateral_position_and_heading_together(runs, name):
-    m = runs[name]
-    assert m["lateral_error_max_m"] < 0.15      # paper Case 1 @ 8 m/s: 0.15 m
-    assert m["heading_error_max_deg"] < 5.0     # paper: 7 deg
-    assert m["solver_failures"] == 0
+def test_vbr_controllers_track_lateral_position_and_heading_together_on_every_seed(case2, name):
+    for by in case2.values():
+        m = by[name]
+        assert m["lateral_error_max_m"] < 0.15      # paper Case 1 @ 8 m/s: 0.15 m
+        assert m["heading_error_max_deg"] < 5.0     # paper: 7 deg
+        assert m["solver_failures"] == 0
 
 
-def test_filtered_tube_is_smoother_than_raw_tube(runs):
-    assert runs["ft-ltvmpc"]["input_smoothness_sigma_avg"] < runs["t-ltvmpc"]["input_smoothness_sigma_avg"]
-
-
-@pytest.fixture(scope="module")
-def case3_runs():
-    """The first 40 s of Case 3 (start from standstill, LoSDM and the first DSDM segment)."""
-    scenario = load_scenario("case3")
-    return {name: simulate(scenario, name, duration=CASE3_DURATION, progress=False).metrics
-            for name in ("ltvmpc", "t-ltvmpc", "ft-ltvmpc")}
+def test_filtered_tube_is_smoother_than_raw_tube_and_ltvmpc(case2, case3):
+    for runs in (case2, case3):
+        assert win_rate(runs, "ft-ltvmpc", "t-ltvmpc", "input_smoothness_sigma_avg") >= WIN_SHARE
+        assert win_rate(runs, "ft-ltvmpc", "ltvmpc", "input_smoothness_sigma_avg") >= WIN_SHARE
 
 
 @pytest.mark.parametrize("name", ["t-ltvmpc", "ft-ltvmpc"])
-def test_tube_variants_beat_ltvmpc_on_median_errors_in_case3(case3_runs, name):
-    tube, base = case3_runs[name], case3_runs["ltvmpc"]
-    assert tube["lateral_error_median_m"] < base["lateral_error_median_m"]
-    assert tube["heading_error_median_deg"] < base["heading_error_median_deg"]
+def test_tube_variants_beat_ltvmpc_on_the_median_heading_error_in_case3(case3, name):
+    assert win_rate(case3, name, "ltvmpc", "heading_error_median_deg") >= WIN_SHARE
 
 
-def test_filtered_tube_is_smoother_than_raw_tube_and_ltvmpc_in_case3(case3_runs):
-    assert case3_runs["ft-ltvmpc"]["input_smoothness_sigma_avg"] < case3_runs["t-ltvmpc"]["input_smoothness_sigma_avg"]
-    assert case3_runs["ft-ltvmpc"]["input_smoothness_sigma_avg"] < case3_runs["ltvmpc"]["input_smoothness_sigma_avg"]
+def test_filtered_tube_does_not_beat_ltvmpc_on_the_median_lateral_error_in_case3(case3):
+    # the paper's -61.3 %: not reproduced (docs/results.md)
+    assert win_rate(case3, "ft-ltvmpc", "ltvmpc", "lateral_error_median_m") < WIN_SHARE
+
+
+def test_filtered_tube_loses_on_the_max_lateral_error_with_softer_tires(case1_soft):
+    # issue 13's target (max within +10 % of LTVMPC's) is missed where the model is most wrong
+    for by in case1_soft.values():
+        assert by["ft-ltvmpc"]["lateral_error_max_m"] > 1.1 * by["ltvmpc"]["lateral_error_max_m"]
