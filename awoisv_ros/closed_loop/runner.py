@@ -22,6 +22,7 @@ from ..frenet import Scenario
 from ..frenet.horizon import horizon_speed
 from ..metrics import compute_metrics
 from ..sim import PlantConfig, SpeedController, TruthPlant
+from ..sim.plant import DEFAULT_RHS
 from ..vehicle import VehicleParams
 
 SERIES = ("t", "x", "y", "psi", "s", "d", "e_psi", "e_psi_ref", "heading_error", "beta", "r", "v",
@@ -54,19 +55,20 @@ class ClosedLoopResult:
 def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
              mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
              duration: float | None = None, progress: bool = True,
-             plant_vehicle: VehicleParams | None = None,
+             plant_rhs: str = DEFAULT_RHS, plant_vehicle: VehicleParams | None = None,
              transport_delay_steps: int = 0) -> ClosedLoopResult:
     """Run `controller` on `scenario` against the truth plant until the scenario ends (or
-    `duration` s). Deterministic for a given plant seed. The controller uses `vehicle`, the plant
-    `plant_vehicle` (default: the same); each command reaches the plant `transport_delay_steps`
-    control periods after it was computed (0: in the same period)."""
+    `duration` s). Deterministic for a given plant seed. plant_rhs: the plant's right-hand side,
+    "numba" (compiled, default) or "python" (the reference implementation). The controller uses
+    `vehicle`, the plant `plant_vehicle` (default: the same); each command reaches the plant
+    `transport_delay_steps` control periods after it was computed (0: in the same period)."""
     vehicle = vehicle or VehicleParams.default()
     cfg = mpc_config or MpcConfig.from_yaml()
     if isinstance(transport_delay_steps, bool) or int(transport_delay_steps) != transport_delay_steps \
             or transport_delay_steps < 0:
         raise ValueError(f"transport_delay_steps: must be an integer >= 0, got {transport_delay_steps!r}")
     ctrl = make_controller(controller, vehicle, cfg)
-    plant = TruthPlant(plant_vehicle or vehicle, plant_config or PlantConfig.from_yaml())
+    plant = TruthPlant(plant_vehicle or vehicle, plant_config or PlantConfig.from_yaml(), rhs=plant_rhs)
     speed_loop = SpeedController(vehicle)
     path, profile = scenario.path, scenario.speed_profile
     x0, y0, psi0 = scenario.initial_pose()
