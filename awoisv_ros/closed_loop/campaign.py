@@ -433,7 +433,7 @@ def plot_boxes(camp: Campaign, records: list[dict], out_dir: Path) -> list[Path]
                 keep = [(x, d) for x, d in zip(pos, data) if d]
                 if keep:
                     bp = ax.boxplot([d for _, d in keep], positions=[x for x, _ in keep], widths=width * 0.9,
-                                    patch_artist=True, manage_ticks=False)
+                                    patch_artist=True, manage_ticks=False, medianprops={"color": "black"})
                     for box in bp["boxes"]:
                         box.set_facecolor(f"C{j}")
                 ax.plot([], [], color=f"C{j}", lw=6, label=label)
