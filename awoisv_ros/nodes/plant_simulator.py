@@ -35,11 +35,13 @@ from rosgraph_msgs.msg import Clock
 
 from msg_bridge import DB, EcuCommand, EcuState, SteeringEcu, open_bus
 from msg_bridge.bus import SUPPORTED_INTERFACES
+from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
 from ..dynamics import kinematic_motion
 from ..frenet import load_scenario
-from ..sim import DEFAULT_PLANT_FILE, PlantConfig, SpeedController, TruthPlant
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..sim import PlantConfig, SpeedController, TruthPlant
+from ..sim.config import PLANT_FILE
+from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, WARN, DiagnosticReporter, status_values
@@ -50,10 +52,13 @@ DRIVE_ID = DB.get_message_by_name("DriveCmd").frame_id
 MAX_TIMING_EVENTS = 10_000   # real time: missed-period and overrun records kept for the stats file
 
 PARAMS = (
-    Param("scenario", "case3", "-", "scenario whose initial state the plant starts in"),
+    Param("scenario", "case3", "-", "scenario whose initial state the plant starts in",
+          default_file="config/scenarios/case3.yaml"),
     Param("speed", 0.0, "m/s", "peak target speed override of the scenario (0: its own)", non_negative, ">= 0"),
-    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)"),
-    Param("plant_file", "", "-", "plant YAML ('' = config/plant.yaml)"),
+    Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
+          default_file="config/vehicle_4axle.yaml"),
+    Param("plant_file", "", "-", "plant YAML ('' = config/plant.yaml)",
+          default_file="config/plant.yaml"),
     Param("time_mode", "sim", "-", "sim (lock-step, publishes /clock) | realtime (wall-clock 50 Hz)",
           one_of("sim", "realtime"), "sim or realtime"),
     Param("control_period", 0.02, "s", "plant step = control period", positive, "> 0"),
@@ -66,6 +71,11 @@ PARAMS = (
     Param("ecu_timeout_periods", 3, "periods", "ECU timeout: no complete command for this long -> safe state",
           positive, "> 0"),
     Param("ecu_safe_deceleration", 2.0, "m/s^2", "deceleration of the ECU safe state", positive, "> 0"),
+    Param("ecu_rearm_cycles", 5, "cycles", "ECU: consecutive complete cycles needed to leave a timeout",
+          positive, "> 0"),
+    Param("can_security", "none", "-", "command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)",
+          one_of(*SECURITY_MODES), " | ".join(SECURITY_MODES)),
+    Param("can_key_file", "", "-", "AES-128 key file (32 hex digits) for can_security secoc"),
     Param("status_period", 0.1, "s", "EcuStatus heartbeat period on the bus", positive, "> 0"),
     Param("lockstep_timeout", 0.5, "s (wall)", "sim mode: wait this long for a period's command, "
           "then count the period as dropped", positive, "> 0"),
@@ -197,10 +207,11 @@ class CanCommandLink:
         with self.lock:
             c = self.ecu.counters
             state = self.ecu.state
-        return {"ecu_state": state.name, "cycles": self.cycles, "accepted": c.accepted,
-                "bad_checksum": c.bad_checksum, "bad_counter": c.bad_counter, "unknown_id": c.unknown_id,
-                "malformed": c.malformed, "out_of_range": c.out_of_range, "own_id_ignored": c.own_id_ignored,
-                "timeouts": c.timeouts}
+            fault = self.ecu.fault
+        return {"ecu_state": state.name, "ecu_fault": fault.name, "cycles": self.cycles, "accepted": c.accepted,
+                "bad_checksum": c.bad_checksum, "bad_mac": c.bad_mac, "bad_counter": c.bad_counter,
+                "unknown_id": c.unknown_id, "malformed": c.malformed, "out_of_range": c.out_of_range,
+                "own_id_ignored": c.own_id_ignored, "timeouts": c.timeouts, "second_sender": c.second_sender}
 
     def close(self) -> None:
         self._running = False
@@ -213,8 +224,8 @@ class PlantSimulatorNode(Node):
         self.p = p = declare(self, PARAMS)
         if p["time_mode"] == "sim" and self.get_parameter("use_sim_time").value:
             raise ValueError("use_sim_time: the plant is the time master in sim mode; leave it false")
-        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], DEFAULT_VEHICLE_FILE))
-        self.config = PlantConfig.from_yaml(config_path(p["plant_file"], DEFAULT_PLANT_FILE))
+        self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], VEHICLE_FILE))
+        self.config = PlantConfig.from_yaml(config_path(p["plant_file"], PLANT_FILE))
         self.plant = TruthPlant(self.vehicle, self.config)
         self.speed_loop = SpeedController(self.vehicle, kp=p["speed_kp"], ki=p["speed_ki"])
         scenario = load_scenario(p["scenario"], speed=p["speed"] or None)
@@ -238,8 +249,10 @@ class PlantSimulatorNode(Node):
         self.bus = None
         if p["command_source"] == "can":
             self.bus = open_bus(p["can_interface"], p["can_channel"], p["can_bitrate"])
+            security = security_from_params(p["can_security"], p["can_key_file"])
             ecu = SteeringEcu(self.vehicle.n_axles, p["control_period"], p["ecu_timeout_periods"],
-                              max_steer_rad=self.vehicle.steer_max, safe_decel_mps2=p["ecu_safe_deceleration"])
+                              rearm_cycles=p["ecu_rearm_cycles"], max_steer_rad=self.vehicle.steer_max,
+                              safe_decel_mps2=p["ecu_safe_deceleration"], security=security)
             self.link = CanCommandLink(self.bus, ecu)
         else:
             self.link = TopicCommandLink(self, self.names, p["control_period"], p["ecu_timeout_periods"],
@@ -417,6 +430,8 @@ class PlantSimulatorNode(Node):
         state = values.get("ecu_state")
         if self.failure:
             self.diag.update(ERROR, f"plant stopped: {self.failure}", **values)
+        elif state == EcuState.FAULT.name:
+            self.diag.update(ERROR, f"ECU fault latched ({values['ecu_fault']}): safe state until restart", **values)
         elif state == EcuState.TIMEOUT_SAFE_STOP.name:
             self.diag.update(ERROR, "command timeout: safe state (wheels held, decelerating)", **values)
         elif state == EcuState.SAFE_STOP.name:
