@@ -32,12 +32,12 @@ def tiny_spec(tmp_path):
 
 
 def test_default_spec_covers_cases_1_to_3_with_ten_seeds_and_perturbations():
-    camp = cp.load_campaign(cp.DEFAULT_SPEC_FILE)
+    camp = cp.load_campaign(cp.config_file(cp.DEFAULT_SPEC))
     assert {s["scenario"] for s in camp.scenarios.values()} == {"case1", "case2", "case3"}
     assert camp.seeds == tuple(range(10))
     assert "nominal" in camp.perturbations and len(camp.perturbations) >= 5
     assert camp.baseline == "ltvmpc"
-    quick = cp.load_campaign(cp.DEFAULT_SPEC_FILE, quick=True)
+    quick = cp.load_campaign(cp.config_file(cp.DEFAULT_SPEC), quick=True)
     assert len(quick.runs()) < len(camp.runs())
 
 

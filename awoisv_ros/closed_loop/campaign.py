@@ -37,11 +37,13 @@ import yaml
 from tqdm import tqdm
 
 from ..control import CONTROLLER_NAMES, MpcConfig
-from ..control.config import DEFAULT_MPC_FILE
-from ..sim import DEFAULT_PLANT_FILE, PlantConfig
-from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from ..control.config import default_mpc_file
+from ..resources import config_file
+from ..sim import PlantConfig
+from ..sim.config import default_plant_file
+from ..vehicle import VehicleParams, default_vehicle_file
 
-DEFAULT_SPEC_FILE = Path(__file__).resolve().parents[2] / "config" / "campaign_default.yaml"
+DEFAULT_SPEC = "campaign_default.yaml"   # found by resources.config_file
 PLANT_FACTORS = {"mass": "mass_scale", "yaw_inertia": "yaw_inertia_scale",
                  "cornering_stiffness": "cornering_stiffness_scale", "friction": "friction_scale"}
 NOISE_FIELDS = ("noise_position", "noise_heading", "noise_sideslip", "noise_yaw_rate", "noise_speed",
@@ -206,9 +208,9 @@ def load_campaign(path: str | Path, quick: bool = False) -> Campaign:
         if not isinstance(c, dict) or "metric" not in c:
             raise ValueError("comparisons: entries {metric: NAME, tolerance: FRACTION}")
         comparisons.append({"metric": str(c["metric"]), "tolerance": float(c.get("tolerance", 0.0))})
-    files = {key: str(spec.get(key) or default) for key, default in
-             (("vehicle", DEFAULT_VEHICLE_FILE), ("mpc_config", DEFAULT_MPC_FILE),
-              ("plant_config", DEFAULT_PLANT_FILE))}
+    files = {key: str(spec.get(key) or default()) for key, default in
+             (("vehicle", default_vehicle_file), ("mpc_config", default_mpc_file),
+              ("plant_config", default_plant_file))}
     camp = Campaign(str(spec.get("name", path.stem)) + ("-quick" if quick else ""), baseline, controllers,
                     scenarios, perturbations, _seeds(spec.get("seeds", [0])),
                     None if duration is None else float(duration),
@@ -502,8 +504,8 @@ def run_campaign(camp: Campaign, out: Path, scheduler: str | None = None, worker
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="awoisv-campaign", description=__doc__.splitlines()[0])
-    p.add_argument("spec", type=Path, nargs="?", default=DEFAULT_SPEC_FILE,
-                   help=f"campaign YAML (default: {DEFAULT_SPEC_FILE.name})")
+    p.add_argument("spec", type=Path, nargs="?", default=None,
+                   help=f"campaign YAML (default: the package's config/{DEFAULT_SPEC})")
     p.add_argument("--out", type=Path, default=None, help="output directory (default results/campaign/NAME)")
     p.add_argument("--scheduler", default=None, help="address of an existing dask scheduler (default: a "
                    "LocalCluster on this machine)")
@@ -519,7 +521,7 @@ def main(argv=None) -> int:
     if args.workers < 1:
         parser.error(f"--workers: must be >= 1, got {args.workers}")
     try:
-        camp = load_campaign(args.spec, args.quick)
+        camp = load_campaign(args.spec or config_file(DEFAULT_SPEC), args.quick)
     except ValueError as exc:
         parser.error(str(exc))
     out = args.out or Path("results") / "campaign" / camp.name
