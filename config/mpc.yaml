@@ -10,6 +10,8 @@ mpc_solver:
     r_diag: [19.1, 19.1]                   # weights on [theta_R, beta_R] (1/rad^2)
     pf_diag: [0.0, 3.3, 3.9, 0.0, 0.0]     # terminal weights, as q_diag
     input_reference: feedforward   # feedforward: R weighs u - u_ff(kappa, e_psi_ref); absolute: R weighs u
+    actuator_model: none           # none: inputs act at once (the paper) | lag: steering lag state (vehicle steer_time_constant, steer_rate_max) predicted over its dead time
+    delay_compensation_steps: 0    # control periods of transport delay predicted forward over the inputs already sent (0 = off, the paper)
     beta_band: 0.17453292519943295 # rad, |beta - beta_R| <= 10 deg (soft)
     r_max: 0.3                     # rad/s, |r| bound (soft)
     steer_rate_max: 1.5707963267948966  # rad/s, wheel steering rate bound (90 deg/s)
@@ -33,6 +35,7 @@ mpc_solver:
     k_e: [0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02]  # 2x5 row-major, Table 3
     noise_bound: [0.0, 0.075, 0.022, 0.022, 0.009]   # M_e: disturbance box on [s, d, e_psi, beta, r]
     tube_reset_factor: 3.0         # re-centre the nominal state when |e_i| > factor * tube half-width
+    nominal_correction_time: 0.0   # s, time constant with which the nominal state is pulled towards the measurement (x_bar += T/this e; 0 = off, the paper's tube)
     max_tightening: 0.5            # -, tube tightening capped at this fraction of each bound
     # filter (FT-LTVMPC)
     kalman_process_var: [0.001, 0.001, 0.0003, 0.0003, 0.0003]   # Q_k diagonal

@@ -34,6 +34,8 @@ class MpcConfig:
     r_diag: tuple = (19.1, 19.1)
     pf_diag: tuple = (0.0, 3.3, 3.9, 0.0, 0.0)
     input_reference: str = "feedforward"
+    actuator_model: str = "none"
+    delay_compensation_steps: int = 0
     beta_band: float = math.radians(10.0)
     r_max: float = 0.3
     steer_rate_max: float = math.radians(90.0)
@@ -56,6 +58,7 @@ class MpcConfig:
     k_e: tuple = (0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02)
     noise_bound: tuple = (0.0, 0.075, 0.022, 0.022, 0.009)
     tube_reset_factor: float = 3.0
+    nominal_correction_time: float = 0.0
     max_tightening: float = 0.5
     kalman_process_var: tuple = (1e-3, 1e-3, 3e-4, 3e-4, 3e-4)
     kalman_measurement_var: tuple = (0.0056, 0.0056, 0.00048, 0.00048, 0.000081)
@@ -72,6 +75,12 @@ class MpcConfig:
             raise ValueError(f"controller: must be one of {CONTROLLER_NAMES}, got {self.controller!r}")
         if self.input_reference not in ("feedforward", "absolute"):
             raise ValueError(f"input_reference: feedforward or absolute, got {self.input_reference!r}")
+        if self.actuator_model not in ("none", "lag"):
+            raise ValueError(f"actuator_model: none or lag, got {self.actuator_model!r}")
+        if isinstance(self.delay_compensation_steps, bool) or not isinstance(self.delay_compensation_steps, int) \
+                or self.delay_compensation_steps < 0:
+            raise ValueError("delay_compensation_steps: an integer >= 0 (control periods), "
+                             f"got {self.delay_compensation_steps!r}")
         if self.feedback_gain not in ("paper", "lqr"):
             raise ValueError(f"feedback_gain: paper or lqr, got {self.feedback_gain!r}")
         for name, size in _VECTOR_SIZES.items():
@@ -90,6 +99,9 @@ class MpcConfig:
         if 0 < self.integral_leak_time < self.control_period:
             raise ValueError("integral_leak_time: 0 (pure integrators) or >= control_period, "
                              f"got {self.integral_leak_time}")
+        if 0 < self.nominal_correction_time < self.control_period:
+            raise ValueError("nominal_correction_time: 0 (off) or >= control_period, "
+                             f"got {self.nominal_correction_time}")
         if self.horizon < 2 or int(self.horizon) != self.horizon:
             raise ValueError(f"horizon: integer >= 2 required, got {self.horizon}")
         if not 0 < self.control_period <= self.mpc_period:
