@@ -15,6 +15,7 @@ hil_summary.json 'aborted'.
 from __future__ import annotations
 
 import ctypes
+import fcntl
 import json
 import os
 import signal
@@ -162,6 +163,24 @@ def _in_use() -> set[str]:
     return used
 
 
+def _lock_held(name: str) -> bool:
+    """Some live process holds the flock of /dev/shm/`name`: Fast DDS keeps the `_el` file of each
+    segment and port locked while its owner lives (a check that does not depend on /proc)."""
+    try:
+        fd = os.open(SHM_DIR / name, os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return True
+    else:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return False
+    finally:
+        os.close(fd)
+
+
 def write_json_atomic(path: Path, data) -> None:
     """Write `data` as JSON to `path` through a temporary file and a rename (never half-written)."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -228,11 +247,12 @@ class ShmTracker:
         return {n for seen in self.seen for n in self._group(seen)}
 
     def cleanup(self) -> list[str]:
-        """Remove our files whose group no live process maps or holds open; return their names."""
+        """Remove our files whose group no live process maps, holds open or holds the lock of;
+        return their names."""
         used = _in_use()
         removed = []
         for group in sorted({self._group(n) for n in self.seen}):
-            if used.intersection(group):
+            if used.intersection(group) or _lock_held(group[1]):
                 continue
             for name in group:
                 try:
