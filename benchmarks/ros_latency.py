@@ -110,11 +110,14 @@ def answered_states(odom_stamps, latency_ms: dict, period_ms: float):
 
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY,
-            plant_rt_priority: int | None = None) -> dict:
+            plant_rt_priority: int | None = None, progress: bool | None = False) -> dict:
+    """One real-time run and its timing figures; progress: the runner's scenario-time bar on stderr
+    (None: only on a terminal)."""
     load_before = os.getloadavg()
     result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
                                 report=False, compose_tracker=compose_tracker, niceness=niceness,
-                                rt_priority=rt_priority, plant_rt_priority=plant_rt_priority),
+                                rt_priority=rt_priority, plant_rt_priority=plant_rt_priority,
+                                progress=progress),
                      log=lambda *a: None)
     load_after = os.getloadavg()
     can = _stats_file(result.run_dir, "can_bridge_stats.json")
@@ -179,6 +182,8 @@ def main(argv=None) -> int:
     ap.add_argument("--layout", choices=("separate", "composed", "both"), default="both",
                     help="separate: every node its own process; composed: path_preprocessor..can_bridge in "
                          "one process (in-process hand-over), recorder and plant separate; both (default)")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bar (scenario time per run on stderr, shown only on a terminal)")
     argv = sys.argv[1:] if argv is None else list(argv)
     args = ap.parse_args(argv)
     if not isolation.in_private_netns() and isolation.unshare_flags() is not None:
@@ -190,8 +195,12 @@ def main(argv=None) -> int:
     if args.scenario == "circuit":
         args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))
     layouts = {"separate": [False], "composed": [True], "both": [False, True]}[args.layout]
-    runs = [measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice,
-                    args.rt_priority, args.plant_rt_priority) for composed in layouts]
+    runs = []
+    for i, composed in enumerate(layouts, start=1):
+        print(f"ros_latency: run {i}/{len(layouts)}, {'tracker composed' if composed else 'one process per node'}, "
+              f"{args.duration:g} s in real time", file=sys.stderr, flush=True)
+        runs.append(measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice,
+                            args.rt_priority, args.plant_rt_priority, progress=False if args.no_progress else None))
     for r in runs:
         for key, lat in (("meets_targets", r["latency"]),
                          ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):

@@ -26,6 +26,7 @@ from .reader import BagRun, read_run
 
 NS = 1e-9
 TRUTH_COVERAGE = 0.99  # fraction of the control steps that must have a ground-truth sample
+MIN_SIDESLIP_SPEED = 0.1  # m/s: below this the sideslip angle of the true velocity is not plotted
 
 
 def _scenario_from(run: BagRun, name: str | None, speed: float | None):
@@ -114,69 +115,69 @@ def bag_metrics(run: BagRun, steps: dict) -> dict:
     return metrics
 
 
-def plot(run: BagRun, steps: dict, out_dir: Path) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def _columns_at(series, stamps_ns, *keys):
+    """The columns `keys` of `series` at the steps' stamps, or None when any stamp is missing."""
+    if series is None or stamps_ns.size == 0 or not np.all(series.has(stamps_ns)):
+        return None
+    rows = series.at(stamps_ns)
+    return [np.asarray(rows[k], dtype=float) for k in keys]
 
-    files = []
-    t = steps["t"]
 
-    def save(fig, name):
-        path = out_dir / name
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
+def run_data(run: BagRun, steps: dict, scenario=None, label: str = ""):
+    """plotting.RunData of a bag: the step table plus the commanded inputs (/awoisv/steer_cmd), the
+    actual wheel angles (/awoisv/wheel_state) and the true sideslip and yaw rate
+    (/awoisv/ground_truth) at the control steps' stamps, where the bag holds them for every step."""
+    from ..plotting import CONTROL_PERIOD_S, RunData   # matplotlib only when plotting
 
-    if run.path_xy is not None or "x" in steps:
-        fig, ax = plt.subplots(figsize=(7, 5))
-        if run.path_xy is not None:
-            ax.plot(run.path_xy[:, 0], run.path_xy[:, 1], "k--", lw=1, label="reference path")
-        if "x" in steps:
-            ax.plot(steps["x"], steps["y"], "C0", lw=1.2, label="vehicle (true CG)")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.axis("equal")
-        ax.legend()
-        ax.set_title("Trajectory")
-        save(fig, "trajectory.png")
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
-    axes[0].plot(t, steps["lateral"], "C0")
-    axes[0].set_ylabel("lateral error d [m]")
-    axes[1].plot(t, np.degrees(steps["heading_error"]), "C1")
-    axes[1].set_ylabel("heading error [deg]")
-    axes[1].set_xlabel("t [s]")
-    axes[0].set_title(f"Tracking errors ({steps['error_source']})")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    save(fig, "errors.png")
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, np.degrees(steps["wheel_cmd"]), lw=0.8)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("wheel angle command [deg]")
-    ax.set_title("Wheel steering commands")
-    ax.grid(True, alpha=0.3)
-    save(fig, "wheel_angles.png")
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
-    axes[0].plot(t, steps["solve_time_s"] * 1e3, "C2", lw=0.8)
-    axes[0].set_ylabel("solve time [ms]")
-    axes[1].plot(t, steps["iterations"], "C3", lw=0.8)
-    axes[1].set_ylabel("iterations")
-    axes[1].set_xlabel("t [s]")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    save(fig, "solver.png")
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(t, steps["v"], "C0", label="speed")
+    stamps = steps["stamp_ns"]
+    series = {"t": steps["t"], "d": steps["lateral"], "heading_error": steps["heading_error"],
+              "e_psi": steps["e_psi"], "e_psi_ref": steps["e_psi_ref"], "s": steps["s"], "v": steps["v"],
+              "wheel_cmd": steps["wheel_cmd"], "solve_time_s": steps["solve_time_s"],
+              "step_time_s": steps["step_time_s"], "iterations": steps["iterations"]}
+    for key in ("x", "y"):
+        if key in steps:
+            series[key] = steps[key]
     if "v_cmd" in steps:
-        ax.plot(t, steps["v_cmd"], "C1--", label="set-point")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("v [m/s]")
-    ax.legend()
-    ax.grid(True, alpha=0.3)
-    save(fig, "speed.png")
-    return files
+        series["v_ref"] = steps["v_cmd"]
+    notes = []
+    inputs = _columns_at(run.get("/awoisv/steer_cmd"), stamps, "x", "y")
+    if inputs is not None:
+        series["theta_R"], series["beta_R"] = inputs
+    actual = _columns_at(run.get("/awoisv/wheel_state"), stamps, "position")
+    if actual is not None and actual[0].shape == steps["wheel_cmd"].shape:
+        series["wheel_actual"] = actual[0]
+    else:
+        notes.append("actual wheel angles: /awoisv/wheel_state missing at some control steps")
+    truth = _columns_at(run.get("/awoisv/ground_truth"), stamps, "vx", "vy", "r")
+    if truth is not None:
+        vx, vy, r = truth
+        series["beta"] = np.where(np.hypot(vx, vy) > MIN_SIDESLIP_SPEED, np.arctan2(vy, vx), np.nan)
+        series["r"] = r
+    period = float(np.median(np.diff(steps["t"]))) if steps["t"].size > 1 else CONTROL_PERIOD_S
+    return RunData(series, scenario=run.metadata.get("scenario") or (scenario.name if scenario else ""),
+                   controller=run.metadata.get("controller", ""), label=label,
+                   path=scenario.path if scenario is not None else None,
+                   path_xy=run.path_xy, control_period_s=round(period, 4), source=str(run.path), notes=notes)
+
+
+BAG_FIGURES = ("trajectory", "errors", "heading", "inputs", "wheel_angles", "solver", "speed", "error_boxes")
+
+
+def plot(run: BagRun, steps: dict, out_dir: Path, scenario=None) -> list[Path]:
+    """The report's figures (BAG_FIGURES .png) in out_dir; `scenario` gives the reference path and
+    its motion-mode segments (else the bag's /awoisv/reference_path is drawn)."""
+    from .. import plotting
+
+    data = run_data(run, steps, scenario)
+    runs = [data]
+    builders = {"trajectory": lambda: plotting.trajectory_figure(runs),
+                "errors": lambda: plotting.errors_figure(runs), "heading": lambda: plotting.heading_figure(runs),
+                "inputs": lambda: plotting.inputs_figure(runs), "wheel_angles": lambda: plotting.wheels_figure(data),
+                "solver": lambda: plotting.solver_figure(runs), "speed": lambda: plotting.speed_figure(runs),
+                "error_boxes": lambda: plotting.error_boxes_figure(runs)}
+    if data.xy() is None and data.reference_xy() is None:
+        builders.pop("trajectory")
+    return [plotting.save(build(), Path(out_dir) / f"{name}.png") for name, build in builders.items()]
 
 
 def report(bag: str | Path, out_dir: str | Path | None = None, scenario: str | None = None,
@@ -192,7 +193,7 @@ def report(bag: str | Path, out_dir: str | Path | None = None, scenario: str | N
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     if plots:
-        metrics["plots"] = [p.name for p in plot(run, steps, out)]
+        metrics["plots"] = [p.name for p in plot(run, steps, out, scen)]
     return metrics
 
 

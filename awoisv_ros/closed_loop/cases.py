@@ -24,13 +24,13 @@ import numpy as np
 from tqdm import tqdm
 
 from ..frenet import load_scenario
+from ..plotting import CONTROLLER_DISPLAY
 from . import plots
 from .bench import machine_info
 from .cli import (RunSettings, add_settings_arguments, check_duration, positive_float, run_and_write,
                   settings_from_args)
 
-DISPLAY = {"ltvmpc": "LTVMPC", "t-ltvmpc": "T-LTVMPC", "ft-ltvmpc": "FT-LTVMPC", "nmpc": "NMPC",
-           "cmpc": "C-MPC"}
+DISPLAY = CONTROLLER_DISPLAY
 CASE_SCENARIOS = {1: "case1", 2: "case2", 3: "case3"}
 QUICK_DURATION = 7.0  # s per run in --quick
 QUICK_SPEEDS = {1: (8.0,)}
@@ -142,7 +142,7 @@ def plan_runs(cases, quick: bool = False, duration: float | None = None) -> list
     return specs
 
 
-def execute(spec: RunSpec, settings: RunSettings, out_root: Path, progress: bool = False) -> RunOutcome:
+def execute(spec: RunSpec, settings: RunSettings, out_root: Path, progress: bool | None = False) -> RunOutcome:
     """Run one spec and write its directory (worker of the process pool)."""
     scenario = load_scenario(spec.scenario, speed=spec.speed)
     try:
@@ -301,7 +301,7 @@ def make_figures(case: int, outcomes: list[RunOutcome], out_dir: Path) -> list[P
     out_dir.mkdir(parents=True, exist_ok=True)
     files = []
     if case in (1, 3):
-        files.append(plots.plot_reference(path, out_dir / "reference_path.png"))
+        files.append(plots.plot_reference(path, out_dir / "reference_path.png", CASE_SCENARIOS[case]))
     if case == 3:
         files.append(plots.plot_paths(results, path, out_dir / "paths.png"))
     if case in (1, 2):
@@ -314,6 +314,7 @@ def make_figures(case: int, outcomes: list[RunOutcome], out_dir: Path) -> list[P
     if case == 3:
         files.append(plots.plot_error_boxes(results, out_dir / "error_boxes.png"))
         files.append(plots.plot_yaw_rate(results, out_dir / "yaw_rate.png", x))
+        files.append(plots.plot_inputs(results, out_dir / "inputs.png", x))
         files.append(plots.plot_wheel_angles(results, out_dir / "wheel_angles.png", x))
         files.append(plots.plot_solver_boxes(results, out_dir / "solver.png", iterations=True))
     return files
@@ -330,7 +331,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=positive_float, default=None,
                    help="advanced: cut every run after this many seconds")
     add_settings_arguments(p)
-    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--quiet", action="store_true", help="no progress bars (shown on stderr, only on a terminal)")
     return p
 
 
@@ -350,11 +351,11 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     started, machine = time.perf_counter(), machine_info()
     outcomes = []
-    with tqdm(total=len(specs), desc="cases", unit="run", disable=args.quiet) as bar:
+    with tqdm(total=len(specs), desc="cases", unit="run", disable=True if args.quiet else None) as bar:
         if args.jobs == 1:
             for spec in specs:
                 bar.set_postfix_str(f"case{spec.case}/{spec.name}")
-                outcomes.append(execute(spec, settings, out, progress=not args.quiet))
+                outcomes.append(execute(spec, settings, out, progress=False if args.quiet else None))
                 bar.update(1)
         else:
             with ProcessPoolExecutor(max_workers=args.jobs) as pool:

@@ -1,7 +1,7 @@
 """`awoisv-sim`: one offline closed-loop run (controller against the truth plant) with its outputs.
 
 Writes into --out: timeseries.csv (one row per control step), metrics.json and the figures of
-plots.plot_run (path, heading, errors, beta_r, wheels, solver .png). Exit status 0 on success, 2 on
+plots.plot_run (plots.RUN_FIGURES .png). Exit status 0 on success, 2 on
 bad arguments or configuration files.
 """
 from __future__ import annotations
@@ -87,8 +87,9 @@ def settings_from_args(args) -> RunSettings:
 
 
 def run_and_write(scenario: Scenario, controller: str, settings: RunSettings, out_dir: Path,
-                  duration: float | None = None, progress: bool = False) -> ClosedLoopResult:
-    """Simulate one run and write timeseries.csv, metrics.json and the run figures into out_dir."""
+                  duration: float | None = None, progress: bool | None = False) -> ClosedLoopResult:
+    """Simulate one run and write timeseries.csv, metrics.json and the run figures into out_dir
+    (progress as in runner.simulate)."""
     vehicle, mpc, plant = settings.load()
     result = simulate(scenario, controller, vehicle=vehicle, mpc_config=mpc, plant_config=plant,
                       duration=duration, progress=progress)
@@ -96,7 +97,7 @@ def run_and_write(scenario: Scenario, controller: str, settings: RunSettings, ou
     out_dir.mkdir(parents=True, exist_ok=True)
     result.to_csv(out_dir / "timeseries.csv")
     (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, allow_nan=False) + "\n")
-    plots.plot_run(result, scenario.path, out_dir)
+    plots.plot_run(result, scenario.path, out_dir, mpc.control_period)
     return result
 
 
@@ -111,7 +112,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=positive_float, default=None,
                    help="stop after this many seconds (default: the scenario's stop rule)")
     add_settings_arguments(p)
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar, no summary (the bar, on stderr, is shown only on a terminal)")
     return p
 
 
@@ -128,7 +130,8 @@ def main(argv=None) -> int:
         parser.error(str(exc) if "unknown scenario" not in str(exc)
                      else f"unknown scenario {args.scenario!r}; available: {', '.join(available_scenarios())}")
     check_duration(parser, args.duration, mpc)
-    result = run_and_write(scenario, args.controller, settings, args.out, args.duration, progress=not args.quiet)
+    result = run_and_write(scenario, args.controller, settings, args.out, args.duration,
+                           progress=False if args.quiet else None)
     if not args.quiet:
         m = result.metrics
         print(f"{scenario.name} @ {scenario.speed:g} m/s, {args.controller}: {m['duration_s']:.1f} s, "

@@ -11,12 +11,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm import tqdm
 
 from ..control import MeasuredState, MpcConfig, make_controller
 from ..frenet import Scenario
 from ..frenet.horizon import horizon_speed
 from ..metrics import compute_metrics
+from ..progress import ScenarioProgress
 from ..sim import PlantConfig, SpeedController, TruthPlant
 from ..vehicle import VehicleParams
 
@@ -49,9 +49,10 @@ class ClosedLoopResult:
 
 def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
              mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
-             duration: float | None = None, progress: bool = True) -> ClosedLoopResult:
+             duration: float | None = None, progress: bool | None = True) -> ClosedLoopResult:
     """Run `controller` on `scenario` against the truth plant until the scenario ends (or
-    `duration` s). Deterministic for a given plant seed."""
+    `duration` s). Deterministic for a given plant seed. progress: scenario-time bar on stderr
+    (True: always, None: only on a terminal, False: off)."""
     vehicle = vehicle or VehicleParams.default()
     cfg = mpc_config or MpcConfig.from_yaml()
     ctrl = make_controller(controller, vehicle, cfg)
@@ -67,11 +68,15 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
     rows = {k: [] for k in SERIES}
     wheel_cmd, wheel_act, statuses = [], [], []
     s_meas = s_true = scenario.initial.s
-    bar = tqdm(total=steps, desc=f"{scenario.name}/{controller}", disable=not progress, leave=False)
+    expected = steps * dt if duration is not None else min(scenario.nominal_duration, steps * dt)
+    bar = ScenarioProgress(expected, f"{scenario.name}/{controller}", progress, limit_s=steps * dt)
+    ended = f"duration {duration:g} s reached" if duration is not None and duration < scenario.max_time \
+        else "scenario time limit reached"
     for _ in range(steps):
         true = plant.state
         s_true, d_true, e_true = path.frenet_state(true.x, true.y, true.psi, s_true)
         if scenario.finished(s_true, true.t):
+            ended = "end of path reached" if s_true >= scenario.stop_s else "scenario time limit reached"
             break
         meas = plant.measure()
         s_meas, d_meas, e_meas = path.frenet_state(meas.x, meas.y, meas.psi, s_meas)
@@ -96,8 +101,8 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
         wheel_act.append(np.asarray(true.delta))
         statuses.append(cmd.status.value)
         plant.step(cmd.wheel_angles, torque, dt)
-        bar.update(1)
-    bar.close()
+        bar.update(plant.state.t)
+    bar.finish(ended)
     series = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     series["wheel_cmd"] = np.asarray(wheel_cmd)
     series["wheel_actual"] = np.asarray(wheel_act)

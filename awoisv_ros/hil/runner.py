@@ -28,6 +28,7 @@ import yaml
 from msg_bridge import DEFAULT_UDP_GROUP
 
 from ..nodes.params import MPC_FILE, NODES_FILE
+from ..progress import ScenarioProgress
 from . import isolation, pm_qos
 from .processes import ProcessGroup, ShmTracker, scheduling
 
@@ -73,6 +74,7 @@ class HilOptions:
     plant_rt_priority: int | None = None   # real time, tracker under SCHED_FIFO: the plant's (0: off;
                                            # None: PLANT_RT_PRIORITY, or below a lower tracker priority)
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
+    progress: bool | None = False        # scenario-time bar on stderr (None: only on a terminal)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
 
 
@@ -316,6 +318,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
             + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
                " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
     monitor = _Monitor(domain)
+    progress = ScenarioProgress(opts.duration or min(scenario.nominal_duration, sim_end),
+                                f"{Path(opts.scenario).stem}/{opts.controller}", opts.progress, limit_s=sim_end)
     deaths, killed, interrupted = [], False, False
     monitor_errors, sim_time = {}, 0.0
     t0 = time.monotonic()
@@ -331,6 +335,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                 sim_time = time.monotonic() - monitor.first_odom_wall if monitor.odom_seen else 0.0
             else:
                 sim_time = monitor.sim_time
+            progress.update(sim_time)
             if cpu_start is None and monitor.odom_seen:
                 cpu_start = procs.cpu_seconds()
             if opts.kill and not killed and sim_time >= opts.kill[1]:
@@ -368,6 +373,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         monitor_errors = dict(monitor.errors)
         log("awoisv-hil: interrupted, stopping the nodes")
     finally:
+        progress.finish("finished" if monitor.finished else "stopped before the end", complete=monitor.finished)
         signal.signal(signal.SIGTERM, previous_term)
         stop_order = [plant_proc] + [n for n, _ in groups if n not in (plant_proc, "recorder")] + ["recorder"]
         shm.observe(procs.pids())
@@ -428,6 +434,8 @@ def main(argv=None) -> int:
                          f"tracker priority)")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bar (scenario time and real-time factor on stderr, shown only on a terminal)")
     args = ap.parse_args(argv)
     if args.can == "auto" and not isolation.in_private_netns() and isolation.unshare_flags() is not None:
         isolation.reexec_in_netns([sys.executable, "-m", "awoisv_ros.hil.runner", *argv])
@@ -435,7 +443,7 @@ def main(argv=None) -> int:
                       realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
                       domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
                       timeout=args.timeout, low_latency=not args.no_low_latency, rt_priority=args.rt_priority,
-                      plant_rt_priority=args.plant_rt_priority)
+                      plant_rt_priority=args.plant_rt_priority, progress=False if args.no_progress else None)
     try:
         result = run_hil(opts)
     except ValueError as exc:
