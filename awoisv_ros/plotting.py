@@ -417,23 +417,25 @@ def speed_figure(runs: list[RunData], x: str = "t"):
 
 
 def compare_figure(runs: list[RunData], x: str = "t"):
-    """The paper's comparison layout: lateral error, heading error, inputs, solver time, runs overlaid."""
+    """The paper's comparison layout: lateral error, heading error, inputs, solver time (log scale,
+    control-period line), runs overlaid (semi-transparent, so a later run does not hide an earlier one)."""
     fig, axes = plt.subplots(5, 1, figsize=(9, 12), sharex=True)
+    style = dict(lw=0.9, alpha=0.8 if len(runs) > 1 else 1.0)
     for run, color in zip(runs, colors(runs)):
         xs = _x(run, x)
-        axes[0].plot(xs, run.series["d"], color=color, lw=1, label=run.label)
-        axes[1].plot(xs, run.series["heading_error"] * DEG, color=color, lw=1)
+        axes[0].plot(xs, run.series["d"], color=color, label=run.label, **style)
+        axes[1].plot(xs, run.series["heading_error"] * DEG, color=color, **style)
         for ax, key in ((axes[2], "theta_R"), (axes[3], "beta_R")):
             if run.has(key):
-                ax.plot(xs, run.series[key] * DEG, color=color, lw=1)
+                ax.plot(xs, run.series[key] * DEG, color=color, **style)
         if run.has("solve_time_s"):
-            axes[4].plot(xs, run.series["solve_time_s"] * 1e3, color=color, lw=0.8)
+            axes[4].plot(xs, np.maximum(run.series["solve_time_s"] * 1e3, 1e-3), color=color, **style)
     period_ms = runs[0].control_period_s * 1e3
-    axes[4].axhline(period_ms, color="r", ls="--", lw=1.0, label=f"control period {period_ms:g} ms")
-    axes[4].set_ylim(bottom=0.0, top=max(period_ms * 1.1, axes[4].get_ylim()[1]))
+    axes[4].axhline(period_ms, color="r", ls="--", lw=1.2, label=f"control period {period_ms:g} ms")
+    axes[4].set_yscale("log")
     for ax, key, name in zip(axes, ("d", "heading_error", "theta_R", "beta_R", "time_ms"),
                              ("(a)", "(b)", "(c)", "(d)", "(e)")):
-        ax.set_ylabel(LABELS[key] if key != "time_ms" else "solver time [ms]", fontsize=9)
+        ax.set_ylabel(LABELS[key] if key != "time_ms" else "solver time [ms] (log)", fontsize=9)
         ax.text(0.005, 0.97, name, transform=ax.transAxes, va="top", fontsize=9, fontweight="bold")
         if not ax.lines:
             _missing(ax, key)
