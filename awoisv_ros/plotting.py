@@ -140,7 +140,8 @@ def motion_mode_spans(path) -> list[tuple[float, float, str]]:
     return spans
 
 
-def _label_modes(ax, path) -> None:
+def label_motion_modes(ax, path) -> None:
+    """Boundary ticks and mode names of the path's motion-mode spans on an x-y axes."""
     spans = motion_mode_spans(path)
     if not spans:
         return
@@ -210,7 +211,7 @@ def trajectory_figure(runs: list[RunData]):
             ax.plot(*xy[-1], marker="s", ms=7, color="r", ls="none", zorder=4,
                     label=f"end (t = {run.series['t'][-1]:.1f} s)" if i == 0 else None)
     if first.path is not None:
-        _label_modes(ax, first.path)
+        label_motion_modes(ax, first.path)
     ax.set(xlabel=LABELS["x"], ylabel=LABELS["y"], aspect="equal")
     ax.autoscale_view()
     ax.apply_aspect()

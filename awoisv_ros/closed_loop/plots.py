@@ -13,7 +13,6 @@ import numpy as np
 from .. import plotting
 from ..plotting import DEG, PATH_SAMPLES, RunData, save
 
-AXIS_LABELS = {"t": plotting.LABELS["t"], "s": plotting.LABELS["s"]}
 RUN_FIGURES = ("path", "heading", "errors", "beta_r", "inputs", "wheels", "solver", "speed", "error_boxes")
 
 
@@ -45,15 +44,14 @@ def plot_run(result, path, out_dir, control_period_s: float = plotting.CONTROL_P
 def plot_reference(path, file, scenario: str = "") -> Path:
     """Reference path (x-y) with its motion-mode segments, curvature and reference relative heading
     along s (Fig. 9a/11a)."""
-    import matplotlib.pyplot as plt
-
+    plt = plotting.plt
     s = np.linspace(0.0, path.length, PATH_SAMPLES)
     xy = path.position(s)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(9, 7.5), gridspec_kw={"height_ratios": [3, 2]})
     a1.plot(xy[:, 0], xy[:, 1], "k", lw=1)
     a1.plot(*xy[0], "go", ms=7, label="start")
     a1.plot(*xy[-1], "rs", ms=7, label="end")
-    plotting._label_modes(a1, path)
+    plotting.label_motion_modes(a1, path)
     a1.set(xlabel=plotting.LABELS["x"], ylabel=plotting.LABELS["y"], aspect="equal",
            title=f"{scenario or 'scenario'}: reference path (motion modes of Table 1)")
     a1.legend(fontsize=8)
