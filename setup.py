@@ -31,6 +31,7 @@ CONSOLE_SCRIPTS = [
     # tools
     ("awoisv-hil", "awoisv_ros.hil.runner:main"),
     ("awoisv-report", "awoisv_ros.bag.report:main"),
+    ("awoisv-compare", "awoisv_ros.compare:main"),
     ("awoisv-sim", "awoisv_ros.closed_loop.cli:main"),
     ("awoisv-cases", "awoisv_ros.closed_loop.cases:main"),
     ("awoisv-campaign", "awoisv_ros.closed_loop.campaign:main"),

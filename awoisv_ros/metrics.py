@@ -13,6 +13,9 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 SMOOTHNESS_WINDOW = 25  # samples
 SOLVED_STATUSES = ("solved", "solved_inaccurate")
+# controller key -> the name tables and figures show
+CONTROLLER_DISPLAY = {"ltvmpc": "LTVMPC", "t-ltvmpc": "T-LTVMPC", "ft-ltvmpc": "FT-LTVMPC", "nmpc": "NMPC",
+                      "cmpc": "C-MPC"}
 
 
 def sliding_std(signal, window: int = SMOOTHNESS_WINDOW) -> float:

@@ -15,12 +15,12 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
-from tqdm import tqdm
 
 from ..control import MeasuredState, MpcConfig, make_controller
 from ..frenet import Scenario
 from ..frenet.horizon import horizon_speed
 from ..metrics import compute_metrics
+from ..progress import ScenarioProgress
 from ..sim import PlantConfig, SpeedController, TruthPlant
 from ..sim.plant import DEFAULT_RHS
 from ..vehicle import VehicleParams
@@ -54,11 +54,12 @@ class ClosedLoopResult:
 
 def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: VehicleParams | None = None,
              mpc_config: MpcConfig | None = None, plant_config: PlantConfig | None = None,
-             duration: float | None = None, progress: bool = True,
+             duration: float | None = None, progress: bool | None = True,
              plant_rhs: str = DEFAULT_RHS, plant_vehicle: VehicleParams | None = None,
              transport_delay_steps: int = 0) -> ClosedLoopResult:
     """Run `controller` on `scenario` against the truth plant until the scenario ends (or
-    `duration` s). Deterministic for a given plant seed. plant_rhs: the plant's right-hand side,
+    `duration` s). Deterministic for a given plant seed. progress: scenario-time bar on stderr
+    (True: always, None: only on a terminal, False: off). plant_rhs: the plant's right-hand side,
     "numba" (compiled, default) or "python" (the reference implementation). The controller uses
     `vehicle`, the plant `plant_vehicle` (default: the same); each command reaches the plant
     `transport_delay_steps` control periods after it was computed (0: in the same period)."""
@@ -83,11 +84,15 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
     # commands sent but not yet applied, oldest first: the plant holds its initial wheel angles
     in_transit = deque([(np.asarray(plant.state.delta, dtype=float), np.zeros(vehicle.n_wheels))]
                        * int(transport_delay_steps))
-    bar = tqdm(total=steps, desc=f"{scenario.name}/{controller}", disable=not progress, leave=False)
+    expected = steps * dt if duration is not None else min(scenario.nominal_duration, steps * dt)
+    bar = ScenarioProgress(expected, f"{scenario.name}/{controller}", progress, limit_s=steps * dt)
+    ended = f"duration {duration:g} s reached" if duration is not None and duration < scenario.max_time \
+        else "scenario time limit reached"
     true = plant.state
     for _ in range(steps):
         s_true, d_true, e_true = path.frenet_state(true.x, true.y, true.psi, s_true)
         if scenario.finished(s_true, true.t):
+            ended = "end of path reached" if s_true >= scenario.stop_s else "scenario time limit reached"
             break
         meas = plant.measure()
         s_meas, d_meas, e_meas = path.frenet_state(meas.x, meas.y, meas.psi, s_meas)
@@ -113,8 +118,8 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
         statuses.append(cmd.status.value)
         in_transit.append((cmd.wheel_angles, torque))
         true = plant.step(*in_transit.popleft(), dt)
-        bar.update(1)
-    bar.close()
+        bar.update(true.t)
+    bar.finish(ended)
     series = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     series["wheel_cmd"] = np.asarray(wheel_cmd)
     series["wheel_actual"] = np.asarray(wheel_act)

@@ -36,6 +36,7 @@ import yaml
 from msg_bridge import DEFAULT_UDP_GROUP, SPEED_REF_LIMIT_MPS
 
 from ..nodes.params import mpc_file, nodes_file
+from ..progress import ScenarioProgress
 from ..resources import describe
 from . import isolation, pm_qos
 from .processes import RUN_REGISTRY, ProcessGroup, ShmTracker, clean_dead_runs, scheduling, write_json_atomic
@@ -82,6 +83,7 @@ class HilOptions:
     plant_rt_priority: int | None = None   # real time, tracker under SCHED_FIFO: the plant's (0: off;
                                            # None: PLANT_RT_PRIORITY, or below a lower tracker priority)
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
+    progress: bool | None = False        # scenario-time bar on stderr (None: only on a terminal)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
 
 
@@ -357,6 +359,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     progress = {"status": "running", "pid": os.getpid(), "run_dir": str(run_dir), "mode": mode, "domain_id": domain,
                 "sim_time_s": 0.0, "wall_time_s": 0.0, "deaths": [], "errors": []}
     write_json_atomic(summary, progress)
+    bar = ScenarioProgress(opts.duration or min(scenario.nominal_duration, sim_end),
+                           f"{Path(opts.scenario).stem}/{opts.controller}", opts.progress, limit_s=sim_end)
     monitor = None
     deaths, killed = [], False
     monitor_errors, sim_time, stop_reason = {}, 0.0, ""
@@ -392,6 +396,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                 sim_time = time.monotonic() - monitor.first_odom_wall if monitor.odom_seen else 0.0
             else:
                 sim_time = monitor.sim_time
+            bar.update(sim_time)
             if cpu_start is None and monitor.odom_seen:
                 cpu_start = procs.cpu_seconds()
                 log("awoisv-hil: running (first plant state received)")
@@ -440,6 +445,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         if monitor is not None:
             monitor_errors = dict(monitor.errors)   # what the nodes reported while the run was on
     finally:
+        finished = monitor is not None and monitor.finished
+        bar.finish("finished" if finished else "stopped before the end", complete=finished)
         stop_order = [plant_proc] + [n for n, _ in groups if n not in (plant_proc, "recorder")] + ["recorder"]
         shm.observe(procs.pids())
         cpu_end = procs.cpu_seconds()
@@ -516,6 +523,8 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true",
                     help="skip the report (metrics.json and figures from the bag) after the run")
+    ap.add_argument("--no-progress", action="store_true",
+                    help="no progress bar (scenario time and real-time factor on stderr, shown only on a terminal)")
     args = ap.parse_args(argv)
     if args.can == "auto" and not isolation.in_private_netns() and isolation.unshare_flags() is not None:
         isolation.reexec_in_netns([sys.executable, "-m", "awoisv_ros.hil.runner", *argv])
@@ -523,7 +532,7 @@ def main(argv=None) -> int:
                       realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
                       domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
                       timeout=args.timeout, low_latency=not args.no_low_latency, rt_priority=args.rt_priority,
-                      plant_rt_priority=args.plant_rt_priority)
+                      plant_rt_priority=args.plant_rt_priority, progress=False if args.no_progress else None)
     try:
         result = run_hil(opts)
     except ValueError as exc:
