@@ -19,6 +19,7 @@ CONSOLE_SCRIPTS = [
     # tools
     ("awoisv-hil", "awoisv_ros.hil.runner:main"),
     ("awoisv-report", "awoisv_ros.bag.report:main"),
+    ("awoisv-bag-reindex", "awoisv_ros.bag.recover:main"),
     ("awoisv-sim", "awoisv_ros.closed_loop.cli:main"),
     ("awoisv-cases", "awoisv_ros.closed_loop.cases:main"),
     ("awoisv-bench", "awoisv_ros.closed_loop.bench:main"),

@@ -6,7 +6,8 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from .config_check import ConfigError, Limit, check_number, read_yaml
 
 GRAVITY = 9.81  # m/s^2
 
@@ -31,61 +32,62 @@ class VehicleParams:
     steer_time_constant: float   # s
     max_wheel_torque: float      # N m
 
+    # physical ranges of the fields (a heavy multi-axle vehicle down to a small robot)
+    LIMITS = {
+        "mass": Limit("kg", 10.0, 1e6), "yaw_inertia": Limit("kg m^2", 0.1, 1e9),
+        "axle_x": Limit("m", -50.0, 50.0), "track": Limit("m", 0.2, 10.0), "cg_height": Limit("m", 0.0, 10.0),
+        "cornering_stiffness": Limit("N/rad", 10.0, 1e8), "friction_coefficient": Limit("-", 0.01, 3.0),
+        "wheel_radius": Limit("m", 0.02, 3.0), "wheel_inertia": Limit("kg m^2", 1e-4, 1e5),
+        "steer_max": Limit("rad", 0.0, math.pi / 2 + 1e-12, lo_open=True),
+        "steer_rate_max": Limit("rad/s", 0.0, 50.0, lo_open=True),
+        "steer_time_constant": Limit("s", 0.0, 10.0, lo_open=True),
+        "max_wheel_torque": Limit("N m", 0.0, 1e7, lo_open=True),
+    }
+
     def __post_init__(self) -> None:
-        axle_x = tuple(float(a) for a in np.atleast_1d(np.asarray(self.axle_x, dtype=float)))
+        raw = self.axle_x
+        if isinstance(raw, (str, bytes)) or not isinstance(raw, (list, tuple, np.ndarray)):
+            raise ConfigError(None, "axle_x", f"must be a list of axle positions in m, got {raw!r}")
+        axle_x = tuple(check_number(a, f"axle_x[{i}]", self.LIMITS["axle_x"]) for i, a in enumerate(raw))
         object.__setattr__(self, "axle_x", axle_x)
         if len(axle_x) < 2:
-            raise ValueError(f"axle_x: need at least 2 axles, got {len(axle_x)}")
-        if not all(math.isfinite(a) for a in axle_x):
-            raise ValueError(f"axle_x: non-finite axle position in {axle_x}")
+            raise ConfigError(None, "axle_x", f"need at least 2 axles, got {len(axle_x)}")
+        if len(axle_x) > 64:
+            raise ConfigError(None, "axle_x", f"at most 64 axles, got {len(axle_x)}")
         if any(a <= b for a, b in zip(axle_x, axle_x[1:])):
-            raise ValueError(f"axle_x: axles must be strictly descending (front to rear), got {axle_x}")
+            raise ConfigError(None, "axle_x", f"axles must be strictly descending (front to rear), got {axle_x}")
         if not axle_x[0] > 0.0 > axle_x[-1]:
-            raise ValueError(f"axle_x: the CG (x = 0) must lie between the first and last axle, got {axle_x}")
+            raise ConfigError(None, "axle_x", f"the CG (x = 0) must lie between the first and last axle, got {axle_x}")
         for f in fields(self):
-            if f.name == "axle_x":
-                continue
-            value = getattr(self, f.name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ValueError(f"{f.name}: not a number ({value!r})") from None
-            if not math.isfinite(value):
-                raise ValueError(f"{f.name}: must be finite, got {value}")
-            if value <= 0.0 and f.name != "cg_height":
-                raise ValueError(f"{f.name}: must be positive, got {value}")
-            if value < 0.0:
-                raise ValueError(f"{f.name}: must be non-negative, got {value}")
-            object.__setattr__(self, f.name, value)
-        if self.steer_max > math.pi / 2 + 1e-12:
-            raise ValueError(f"steer_max: must be <= pi/2, got {self.steer_max}")
+            if f.name != "axle_x":
+                object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name, self.LIMITS[f.name]))
         self.static_wheel_loads  # validates that every static axle load is positive
 
     @classmethod
     def from_dict(cls, data: dict) -> "VehicleParams":
         """Build from a mapping with exactly the dataclass field names."""
         if not isinstance(data, dict):
-            raise ValueError(f"vehicle parameters must be a mapping, got {type(data).__name__}")
+            raise ConfigError(None, "vehicle", f"vehicle parameters must be a mapping, got {type(data).__name__}")
         names = [f.name for f in fields(cls)]
         missing = [n for n in names if n not in data]
         if missing:
-            raise ValueError(f"missing vehicle parameter(s): {', '.join(missing)}")
-        unknown = sorted(set(data) - set(names))
+            raise ConfigError(None, "vehicle", f"missing vehicle parameter(s): {', '.join(missing)}")
+        unknown = sorted(set(map(str, data)) - set(names))
         if unknown:
-            raise ValueError(f"unknown vehicle parameter(s): {', '.join(unknown)}")
+            raise ConfigError(None, "vehicle", f"unknown vehicle parameter(s): {', '.join(unknown)}")
         return cls(**{n: data[n] for n in names})
 
     @classmethod
     def from_yaml(cls, path: str | Path = DEFAULT_VEHICLE_FILE) -> "VehicleParams":
         """Load from a YAML file holding a top-level `vehicle:` mapping (or the bare mapping)."""
         path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            raise ValueError(f"cannot read vehicle file {path}: {exc}") from None
+        data = read_yaml(path, "vehicle")
         if isinstance(data, dict) and "vehicle" in data:
             data = data["vehicle"]
-        return cls.from_dict(data)
+        try:
+            return cls.from_dict(data)
+        except ConfigError as exc:
+            raise exc.in_file(path) from None
 
     @classmethod
     def default(cls) -> "VehicleParams":

@@ -92,3 +92,4 @@ recorder:
     storage: mcap                            # [-] rosbag2 storage: mcap | sqlite3
     diagnostics_period: 1.0                  # [s] period of the /diagnostics status
     match_check_period: 0.1                  # [s] period of the check which topics have matched a publisher (a change is reported on /diagnostics at once)
+    flush_period: 0.5                        # [s] MCAP: messages are handed to the kernel at least this often (bag time and steady time); a killed recorder loses at most this much

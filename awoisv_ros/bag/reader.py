@@ -14,6 +14,7 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from .recover import BagError, mcap_file, scan_mcap
 from .writer import TYPESTORE
 
 _HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
@@ -57,6 +58,7 @@ class BagRun:
     path_xy: np.ndarray | None = None
     diagnostics: list = field(default_factory=list)   # (t_ns, name, level, message, values)
     counts: dict = field(default_factory=dict)
+    unfinished: str = ""    # why the bag was read from its intact records ('' = a finished bag)
 
     def get(self, topic: str) -> Series | None:
         return self.series.get(topic)
@@ -109,28 +111,95 @@ _DECODERS = {
 }
 
 
-def read_run(path: str | Path) -> BagRun:
-    """Decode the project topics of the bag at `path` (a rosbag2 directory)."""
-    path = Path(path)
-    if not (path / "metadata.yaml").is_file():
-        raise ValueError(f"{path}: not a rosbag2 directory (no metadata.yaml)")
-    rows: dict[str, list] = {topic: [] for topic in _DECODERS}
-    info = yaml.safe_load((path / "metadata.yaml").read_text()).get("rosbag2_bagfile_information", {})
-    run = BagRun(path, dict(info.get("custom_data") or {}))
+def _metadata(path: Path) -> dict:
+    """rosbag2_bagfile_information of metadata.yaml; BagError naming the file on any problem."""
+    try:
+        info = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise BagError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise BagError(f"{path}: not UTF-8 text (binary or corrupted metadata.yaml)") from None
+    except yaml.YAMLError as exc:
+        raise BagError(f"{path}: invalid YAML ({' '.join(str(exc).split())})") from None
+    if not isinstance(info, dict) or not isinstance(info.get("rosbag2_bagfile_information"), dict):
+        raise BagError(f"{path}: no rosbag2_bagfile_information mapping")
+    info = info["rosbag2_bagfile_information"]
+    if not isinstance(info.get("custom_data") or {}, dict):
+        raise BagError(f"{path}: custom_data must be a mapping")
+    return info
+
+
+def _finished_messages(path: Path):
+    """(topic, msgtype, t_ns, raw) of a finished bag, through rosbags."""
     with AnyReader([path], default_typestore=TYPESTORE) as reader:
         for conn, t_ns, raw in reader.messages():
-            run.counts[conn.topic] = run.counts.get(conn.topic, 0) + 1
-            if conn.topic not in _DECODERS and conn.topic not in ("/diagnostics", "/awoisv/reference_path"):
+            yield conn.topic, conn.msgtype, t_ns, raw
+
+
+def _open(path: Path):
+    """(custom data, message iterator, unfinished reason or '') of the bag directory `path`."""
+    if not path.is_dir():
+        raise BagError(f"{path}: {'not a directory' if path.exists() else 'does not exist'} "
+                       "(a rosbag2 bag is a directory)")
+    meta_file = path / "metadata.yaml"
+    mcaps = sorted(path.glob("*.mcap"))
+    if meta_file.exists():
+        info = _metadata(meta_file)
+        custom = dict(info.get("custom_data") or {})
+        try:   # rosbags checks the MCAP summary and footer when it opens the bag
+            with AnyReader([path], default_typestore=TYPESTORE):
+                pass
+            return custom, _finished_messages(path), ""
+        except Exception as exc:  # noqa: BLE001 - rosbags raises several types; fall back or say so
+            if len(mcaps) != 1:
+                raise BagError(f"{path}: cannot open the bag ({' '.join(str(exc).split())})") from None
+            reason = f"unfinished MCAP ({' '.join(str(exc).split())})"
+    elif not mcaps:
+        raise BagError(f"{path}: not a rosbag2 directory (no metadata.yaml and no .mcap file)")
+    else:
+        custom, reason = {}, "no metadata.yaml"
+    scan = scan_mcap(mcap_file(path))
+    custom = custom or dict(scan.custom_data)
+    order = sorted(range(len(scan.messages)), key=lambda i: scan.messages[i][1])
+    channels = scan.channels
+
+    def messages():
+        for i in order:
+            cid, t_ns, raw = scan.messages[i]
+            yield channels[cid].topic, channels[cid].msgtype, t_ns, raw
+    return custom, messages(), f"{reason}; read {len(order)} intact messages, {scan.stop_reason}"
+
+
+def read_run(path: str | Path) -> BagRun:
+    """Decode the project topics of the bag at `path` (a rosbag2 directory). An unfinished MCAP
+    (no metadata.yaml, no summary) is read from its intact records (bag/recover.py) and
+    `BagRun.unfinished` says so; BagError (one line) when the bag cannot be read at all."""
+    path = Path(path)
+    rows: dict[str, list] = {topic: [] for topic in _DECODERS}
+    custom, messages, unfinished = _open(path)
+    run = BagRun(path, custom, unfinished=unfinished)
+    try:
+        for topic, msgtype, t_ns, raw in messages:
+            run.counts[topic] = run.counts.get(topic, 0) + 1
+            if topic not in _DECODERS and topic not in ("/diagnostics", "/awoisv/reference_path"):
                 continue
-            msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic == "/awoisv/reference_path":
-                run.path_xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
-            elif conn.topic == "/diagnostics":
-                for st in msg.status:
-                    run.diagnostics.append((_ns(msg.header.stamp), st.name, int(st.level), st.message,
-                                            {kv.key: kv.value for kv in st.values}))
-            else:
-                rows[conn.topic].append((_ns(msg.header.stamp), _DECODERS[conn.topic](msg)))
+            try:
+                msg = TYPESTORE.deserialize_cdr(raw, msgtype)
+                if topic == "/awoisv/reference_path":
+                    run.path_xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses])
+                elif topic == "/diagnostics":
+                    for st in msg.status:
+                        run.diagnostics.append((_ns(msg.header.stamp), st.name, int(st.level), st.message,
+                                                {kv.key: kv.value for kv in st.values}))
+                else:
+                    rows[topic].append((_ns(msg.header.stamp), _DECODERS[topic](msg)))
+            except Exception as exc:  # noqa: BLE001 - any decoding fault of recorded bytes
+                raise BagError(f"{path}: a {msgtype} message on {topic} at {t_ns} ns cannot be decoded "
+                               f"({type(exc).__name__}: {exc})") from None
+    except BagError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - rosbags' reader errors on a damaged file
+        raise BagError(f"{path}: cannot read the bag ({' '.join(str(exc).split())})") from None
     for topic, samples in rows.items():
         if not samples:
             continue

@@ -23,6 +23,7 @@ import numpy as np
 from ..frenet import load_scenario
 from ..metrics import compute_metrics
 from .reader import BagRun, read_run
+from .recover import BagError
 
 NS = 1e-9
 TRUTH_COVERAGE = 0.99  # fraction of the control steps that must have a ground-truth sample
@@ -188,6 +189,8 @@ def report(bag: str | Path, out_dir: str | Path | None = None, scenario: str | N
         duration = float(run.metadata["duration"]) or None
     steps = step_table(run, scen, duration)
     metrics = bag_metrics(run, steps)
+    if run.unfinished:
+        metrics["bag_unfinished"] = run.unfinished
     out = Path(out_dir) if out_dir else Path(bag).resolve().parent / "report"
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -207,9 +210,15 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     try:
         metrics = report(args.bag, args.out, args.scenario, args.speed, args.duration, not args.no_plots)
-    except ValueError as exc:
+    except BagError as exc:
+        print(f"awoisv-report: {exc} (a bag left by a killed recorder or a full disk: "
+              f"awoisv-bag-reindex {args.bag})", file=sys.stderr)
+        return 2
+    except (ValueError, OSError) as exc:
         print(f"awoisv-report: {exc}", file=sys.stderr)
         return 2
+    if metrics.get("bag_unfinished"):
+        print(f"awoisv-report: warning: {args.bag}: {metrics['bag_unfinished']}", file=sys.stderr)
     keys = ("lateral_error_median_m", "lateral_error_max_m", "heading_error_median_deg",
             "heading_error_max_deg", "solve_time_median_ms", "solver_failures", "samples")
     print(json.dumps({k: metrics[k] for k in keys}, indent=1))

@@ -7,6 +7,10 @@ The /diagnostics status lists the topics whose subscription has matched a publis
 (`matched_topics`), sent at once when that changes and every `diagnostics_period` (steady clock,
 also before a sim-time run starts): the plant simulator starts its run only when they include
 the tracker's topics (DDS matching between two other processes is not visible in the ROS graph).
+Crash safety: the MCAP is flushed at least every `flush_period` (bag/writer.py), so a SIGKILL
+loses at most that much at the end (`awoisv-bag-reindex` or `awoisv-report` read the rest). A
+write error (disk full) turns the status to ERROR with the reason and the reindex hint; later
+messages are dropped and counted (`dropped`), the node stays up and the other nodes are unaffected.
 """
 from __future__ import annotations
 
@@ -16,9 +20,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-from ..bag.writer import STORAGES, BagWriter, qos as bag_qos
+from ..bag.writer import FLUSH_PERIOD, STORAGES, BagWriteError, BagWriter, qos as bag_qos
 from . import qos
-from .diagnostics import MATCHED_TOPICS_KEY, OK, DiagnosticReporter
+from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, DiagnosticReporter
 from .params import Param, declare, one_of, positive
 from .runtime import main_for
 
@@ -32,6 +36,9 @@ PARAMS = (
     Param("diagnostics_period", 1.0, "s", "period of the /diagnostics status", positive, "> 0"),
     Param("match_check_period", 0.1, "s", "period of the check which topics have matched a publisher "
           "(a change is reported on /diagnostics at once)", positive, "> 0"),
+    Param("flush_period", FLUSH_PERIOD, "s", "MCAP: messages are handed to the kernel at least this often "
+          "(bag time and steady time); a killed recorder loses at most this much", lambda v: 0 < v <= 10.0,
+          "in (0, 10]"),
 )
 
 
@@ -43,7 +50,7 @@ class RecorderNode(Node):
         if unknown:
             raise ValueError(f"parameter topics: not project topics: {unknown}")
         path = p["bag_path"] or datetime.datetime.now().strftime("awoisv_%Y%m%d_%H%M%S")
-        self.bag = BagWriter(path, p["storage"])
+        self.bag = BagWriter(path, p["storage"], flush_period=p["flush_period"])
         for entry in p["metadata"]:
             key, _, value = entry.partition("=")
             self.bag.set_metadata(key.strip(), value.strip())
@@ -64,12 +71,26 @@ class RecorderNode(Node):
         self.diag.values[MATCHED_TOPICS_KEY] = ""
         self.create_timer(p["diagnostics_period"], self._report, clock=steady)
         self.create_timer(p["match_check_period"], self._check_matched, clock=steady)
+        self.create_timer(p["flush_period"], self._flush, clock=steady)
         self.get_logger().info(f"recording {len(p['topics'])} topics to {self.bag.path}")
 
     def _writer_for(self, name: str):
         def write(data: bytes) -> None:
-            self.bag.write(name, self.get_clock().now().nanoseconds, data)
+            try:
+                self.bag.write(name, self.get_clock().now().nanoseconds, data)
+            except BagWriteError as exc:
+                self._failed(exc)
         return write
+
+    def _flush(self) -> None:
+        try:
+            self.bag.flush()
+        except BagWriteError as exc:
+            self._failed(exc)
+
+    def _failed(self, exc: BagWriteError) -> None:
+        self.get_logger().error(str(exc))
+        self.diag.update(ERROR, f"recording failed: {exc}", path=str(self.bag.path), dropped=self.bag.dropped)
 
     def _check_matched(self) -> None:
         matched = tuple(name for name, sub in zip(self.p["topics"], self._subs) if sub.get_publisher_count() > 0)
@@ -79,10 +100,17 @@ class RecorderNode(Node):
             self.diag.publish()
 
     def _report(self) -> None:
+        if self.bag.error is not None:
+            self.diag.update(ERROR, f"recording failed: {self.bag.error}", dropped=self.bag.dropped)
+            return
         self.diag.update(OK, "recording", path=str(self.bag.path), messages=sum(self.bag.counts.values()))
 
     def close(self) -> None:
-        self.bag.close()
+        try:
+            self.bag.close()
+        except BagWriteError as exc:
+            self.get_logger().error(f"bag left unfinished: {exc} ({self.bag.dropped} messages dropped)")
+            return
         self.get_logger().info(f"bag closed: {self.bag.path} ({sum(self.bag.counts.values())} messages)")
 
 

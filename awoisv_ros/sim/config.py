@@ -1,21 +1,39 @@
 """Configuration of the truth plant (config/plant.yaml); units as in the field comments."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-import yaml
+from ..config_check import ConfigError, Limit, check_number, read_yaml
 
 DEFAULT_PLANT_FILE = Path(__file__).resolve().parent.parent.parent / "config" / "plant.yaml"
 MAX_DT = 0.002  # s, the plant must integrate at >= 500 Hz
 TIRE_MODELS = ("magic_formula", "fiala")
 
 _BOOL_FIELDS = ("steering_actuators", "load_transfer", "combined_slip", "measurement_noise")
-_NON_NEGATIVE = ("rolling_resistance", "low_speed_damping_lon", "low_speed_damping_lat",
-                 "mf_mu_load_sensitivity", "mf_combined_lateral", "mf_combined_longitudinal",
-                 "noise_position", "noise_heading", "noise_sideslip", "noise_yaw_rate", "noise_speed",
-                 "noise_wheel_angle", "noise_wheel_speed")
+
+_SCALE = Limit("-", 0.1, 10.0)         # model-mismatch factors of the truth plant
+_NOISE = Limit("-", 0.0, 10.0)         # measurement noise standard deviations (unit per field)
+# physical ranges of the numeric fields (units as in the field comments)
+LIMITS = {
+    "dt": Limit("s", 1e-5, MAX_DT), "seed": Limit("-", 0, 2**32 - 1),
+    "mass_scale": _SCALE, "yaw_inertia_scale": _SCALE, "cornering_stiffness_scale": _SCALE, "friction_scale": _SCALE,
+    "relaxation_length_lon": Limit("m", 0.0, 10.0, lo_open=True),
+    "relaxation_length_lat": Limit("m", 0.0, 10.0, lo_open=True),
+    "slip_speed_floor": Limit("m/s", 0.0, 5.0, lo_open=True),
+    "low_speed_damping_speed": Limit("m/s", 0.0, 10.0, lo_open=True),
+    "low_speed_damping_lon": Limit("N s/m", 0.0, 1e7), "low_speed_damping_lat": Limit("N s/m", 0.0, 1e7),
+    "rolling_resistance": Limit("-", 0.0, 0.5), "rolling_resistance_speed": Limit("m/s", 0.0, 5.0, lo_open=True),
+    "load_transfer_time_constant": Limit("s", 0.0, 10.0, lo_open=True),
+    "mf_lateral_shape": Limit("-", 0.0, 10.0, lo_open=True), "mf_lateral_curvature": Limit("-", -100.0, 1.0, hi_open=True),
+    "mf_stiffness_peak_load": Limit("-", 0.0, 100.0, lo_open=True), "mf_mu_load_sensitivity": Limit("-", 0.0, 1.0),
+    "mf_longitudinal_stiffness": Limit("1/slip", 0.0, 1000.0, lo_open=True),
+    "mf_longitudinal_shape": Limit("-", 0.0, 10.0, lo_open=True),
+    "mf_longitudinal_curvature": Limit("-", -100.0, 1.0, hi_open=True),
+    "mf_combined_lateral": Limit("-", 0.0, 1000.0), "mf_combined_longitudinal": Limit("1/rad", 0.0, 1000.0),
+    "noise_position": _NOISE, "noise_heading": _NOISE, "noise_sideslip": _NOISE, "noise_yaw_rate": _NOISE,
+    "noise_speed": _NOISE, "noise_wheel_angle": _NOISE, "noise_wheel_speed": _NOISE,
+}
 
 
 @dataclass(frozen=True)
@@ -64,31 +82,12 @@ class PlantConfig:
             value = getattr(self, f.name)
             if f.name in _BOOL_FIELDS:
                 if not isinstance(value, bool):
-                    raise ValueError(f"{f.name}: must be true or false, got {value!r}")
+                    raise ConfigError(None, f.name, f"must be true or false, got {value!r}")
             elif f.name == "tire_model":
                 if value not in TIRE_MODELS:
-                    raise ValueError(f"tire_model: must be one of {TIRE_MODELS}, got {value!r}")
-            elif f.name == "seed":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                    raise ValueError(f"seed: must be a non-negative integer, got {value!r}")
+                    raise ConfigError(None, "tire_model", f"must be one of {TIRE_MODELS}, got {value!r}")
             else:
-                try:
-                    number = float(value)
-                except (TypeError, ValueError):
-                    raise ValueError(f"{f.name}: not a number ({value!r})") from None
-                if not math.isfinite(number):
-                    raise ValueError(f"{f.name}: must be finite, got {value}")
-                if f.name in _NON_NEGATIVE:
-                    if number < 0.0:
-                        raise ValueError(f"{f.name}: must be non-negative, got {value}")
-                elif f.name.endswith("_curvature"):
-                    if number >= 1.0:
-                        raise ValueError(f"{f.name}: magic-formula curvature must be < 1, got {value}")
-                elif number <= 0.0:
-                    raise ValueError(f"{f.name}: must be positive, got {value}")
-                object.__setattr__(self, f.name, number)
-        if self.dt > MAX_DT:
-            raise ValueError(f"dt: must be <= {MAX_DT} s (>= 500 Hz), got {self.dt}")
+                object.__setattr__(self, f.name, check_number(value, f.name, LIMITS[f.name], integer=f.name == "seed"))
 
     @classmethod
     def default(cls) -> "PlantConfig":
@@ -99,24 +98,24 @@ class PlantConfig:
     def from_dict(cls, data: dict) -> "PlantConfig":
         """Build from a mapping of field names; missing keys keep their defaults."""
         if not isinstance(data, dict):
-            raise ValueError(f"plant configuration must be a mapping, got {type(data).__name__}")
+            raise ConfigError(None, "plant", f"plant configuration must be a mapping, got {type(data).__name__}")
         names = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - names)
+        unknown = sorted(set(map(str, data)) - names)
         if unknown:
-            raise ValueError(f"unknown plant parameter(s): {', '.join(unknown)}")
+            raise ConfigError(None, "plant", f"unknown plant parameter(s): {', '.join(unknown)}")
         return cls(**data)
 
     @classmethod
     def from_yaml(cls, path: str | Path = DEFAULT_PLANT_FILE) -> "PlantConfig":
         """Load a YAML file holding a top-level `plant:` mapping (or the bare mapping)."""
         path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except OSError as exc:
-            raise ValueError(f"cannot read plant file {path}: {exc}") from None
+        data = read_yaml(path, "plant")
         if isinstance(data, dict) and "plant" in data:
             data = data["plant"]
-        return cls.from_dict(data if data is not None else {})
+        try:
+            return cls.from_dict(data if data is not None else {})
+        except ConfigError as exc:
+            raise exc.in_file(path) from None
 
     def with_changes(self, **changes) -> "PlantConfig":
         """Copy with some fields replaced (validated again)."""
