@@ -6,13 +6,38 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
-import yaml
+
+from ..config_check import ConfigError, Limit, check_number, read_yaml
 
 DEFAULT_MPC_FILE = Path(__file__).resolve().parents[2] / "config" / "mpc.yaml"
 CONTROLLER_NAMES = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc")
 _VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
                  "feedback_integral_weight": 2, "kalman_process_var": 5, "kalman_measurement_var": 5,
                  "hysteresis": 5}
+
+_WEIGHT = Limit("-", 0.0, 1e9)
+# physical ranges of the numeric fields (units as in config/mpc.yaml); vectors: per element
+LIMITS = {
+    "control_period": Limit("s", 1e-3, 1.0), "mpc_period": Limit("s", 1e-3, 5.0), "horizon": Limit("stages", 2, 500),
+    "q_diag": _WEIGHT, "r_diag": _WEIGHT, "pf_diag": _WEIGHT,
+    "beta_band": Limit("rad", 0.0, math.pi / 2), "r_max": Limit("rad/s", 0.0, 10.0, lo_open=True),
+    "steer_rate_max": Limit("rad/s", 0.0, 50.0, lo_open=True),
+    "input_limit": Limit("rad", 0.0, math.pi / 2, lo_open=True, hi_open=True), "losm_margin": Limit("m", 0.0, 100.0),
+    "terminal_d": Limit("m", 0.0, 1000.0), "terminal_e_psi": Limit("rad", 0.0, math.pi),
+    "slack_quadratic": _WEIGHT, "slack_linear": _WEIGHT,
+    "osqp_eps_abs": Limit("-", 0.0, 1.0), "osqp_eps_rel": Limit("-", 0.0, 1.0),
+    "osqp_max_iter": Limit("iterations", 1, 1_000_000), "accept_residual": Limit("-", 0.0, 1e3),
+    "osqp_time_limit": Limit("s", 0.0, 10.0), "feedback_input_weight": Limit("-", 0.0, 1e9, lo_open=True),
+    "feedback_integral_weight": _WEIGHT, "integral_limit": Limit("rad", 0.0, 10.0),
+    "integral_leak_time": Limit("s", 0.0, 1e4), "k_e": Limit("rad/m, rad/rad, rad s/rad", -1e6, 1e6),
+    "noise_bound": Limit("m, rad, rad/s", 0.0, 1e3), "tube_reset_factor": Limit("-", 0.0, 1e9),
+    "max_tightening": Limit("-", 0.0, 1.0), "kalman_process_var": Limit("m^2, rad^2, rad^2/s^2", 0.0, 1e6),
+    "kalman_measurement_var": Limit("m^2, rad^2, rad^2/s^2", 0.0, 1e6), "hysteresis": Limit("m, rad, rad/s", 0.0, 1e3),
+    "max_abs_d": Limit("m", 0.0, 1e4, lo_open=True), "max_abs_r": Limit("rad/s", 0.0, 100.0, lo_open=True),
+    "max_abs_speed": Limit("m/s", 0.0, 100.0, lo_open=True),
+    "safe_deceleration": Limit("m/s^2", 0.0, 10.0, lo_open=True),   # 10: the CAN AccelLimit range
+    "max_fallback_steps": Limit("steps", 1, 100_000),
+}
 
 
 @dataclass(frozen=True)
@@ -61,56 +86,59 @@ class MpcConfig:
     extra: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
+        for name, value in (("controller", self.controller), ("input_reference", self.input_reference),
+                            ("feedback_gain", self.feedback_gain)):
+            if not isinstance(value, str):
+                raise ConfigError(None, name, f"must be a string, got {type(value).__name__} {value!r}")
         if self.controller not in CONTROLLER_NAMES:
-            raise ValueError(f"controller: must be one of {CONTROLLER_NAMES}, got {self.controller!r}")
+            raise ConfigError(None, "controller", f"must be one of {CONTROLLER_NAMES}, got {self.controller!r}")
         if self.input_reference not in ("feedforward", "absolute"):
-            raise ValueError(f"input_reference: feedforward or absolute, got {self.input_reference!r}")
+            raise ConfigError(None, "input_reference", f"feedforward or absolute, got {self.input_reference!r}")
         if self.feedback_gain not in ("paper", "lqr"):
-            raise ValueError(f"feedback_gain: paper or lqr, got {self.feedback_gain!r}")
+            raise ConfigError(None, "feedback_gain", f"paper or lqr, got {self.feedback_gain!r}")
         for name, size in _VECTOR_SIZES.items():
-            vec = np.asarray(getattr(self, name), dtype=float).ravel()
-            if vec.size != size or not np.all(np.isfinite(vec)):
-                raise ValueError(f"{name}: need {size} finite numbers, got {getattr(self, name)!r}")
-            object.__setattr__(self, name, tuple(float(v) for v in vec))
+            raw = getattr(self, name)
+            if isinstance(raw, (str, bytes, dict)) or not hasattr(raw, "__len__") or len(raw) != size:
+                raise ConfigError(None, name, f"need a list of {size} numbers, got {raw!r}")
+            object.__setattr__(self, name, tuple(check_number(v, f"{name}[{i}]", LIMITS[name])
+                                                 for i, v in enumerate(np.asarray(raw, dtype=object).ravel())))
         for f in fields(self):
             if f.type in ("float", "int"):
-                value = getattr(self, f.name)
-                if not (isinstance(value, (int, float)) and math.isfinite(value)) or value < 0:
-                    raise ValueError(f"{f.name}: must be a finite non-negative number, got {value!r}")
-        if any(w < 0 for w in self.feedback_integral_weight):
-            raise ValueError("feedback_integral_weight: weights must be >= 0 (0 = off), "
-                             f"got {self.feedback_integral_weight}")
+                object.__setattr__(self, f.name, check_number(getattr(self, f.name), f.name, LIMITS[f.name],
+                                                              integer=f.type == "int"))
         if 0 < self.integral_leak_time < self.control_period:
-            raise ValueError("integral_leak_time: 0 (pure integrators) or >= control_period, "
+            raise ConfigError(None, "integral_leak_time", "0 (pure integrators) or >= control_period, "
                              f"got {self.integral_leak_time}")
-        if self.horizon < 2 or int(self.horizon) != self.horizon:
-            raise ValueError(f"horizon: integer >= 2 required, got {self.horizon}")
-        if not 0 < self.control_period <= self.mpc_period:
-            raise ValueError("control_period: must be positive and <= mpc_period")
-        if not 0 < self.input_limit < math.pi / 2:
-            raise ValueError("input_limit: must lie in (0, pi/2)")
+        if not self.control_period <= self.mpc_period:
+            raise ConfigError(None, "control_period", f"must be <= mpc_period ({self.mpc_period} s), "
+                              f"got {self.control_period} s")
 
     @classmethod
     def from_dict(cls, data: dict) -> "MpcConfig":
+        if not isinstance(data, dict):
+            raise ConfigError(None, "mpc_solver.ros__parameters", f"must be a mapping, got {type(data).__name__}")
         names = {f.name for f in fields(cls)} - {"extra"}
-        unknown = sorted(set(data) - names)
+        unknown = sorted(set(map(str, data)) - names)
         if unknown:
-            raise ValueError(f"unknown controller parameter(s): {', '.join(unknown)}")
+            raise ConfigError(None, "mpc_solver.ros__parameters", f"unknown controller parameter(s): {', '.join(unknown)}")
         return cls(**data)
 
     @classmethod
     def from_yaml(cls, path: str | Path = DEFAULT_MPC_FILE, **overrides) -> "MpcConfig":
         """Read the `mpc_solver.ros__parameters` block (or a bare mapping); overrides win."""
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-        except OSError as exc:
-            raise ValueError(f"cannot read controller file {path}: {exc}") from None
+        data = read_yaml(path, "controller")
         if isinstance(data, dict) and "mpc_solver" in data:
-            data = data["mpc_solver"]["ros__parameters"]
+            node = data["mpc_solver"]
+            if not isinstance(node, dict) or not isinstance(node.get("ros__parameters"), dict):
+                raise ConfigError(path, "mpc_solver", "needs a ros__parameters mapping (ROS 2 params file layout)")
+            data = node["ros__parameters"]
         if not isinstance(data, dict):
-            raise ValueError(f"{path}: expected a mapping of controller parameters")
-        data = {**data, **overrides}
-        return cls.from_dict(data)
+            raise ConfigError(path, None, "expected a mapping of controller parameters (or mpc_solver: "
+                              "ros__parameters: ...)")
+        try:
+            return cls.from_dict({**data, **overrides})
+        except ConfigError as exc:
+            raise exc.in_file(path) from None
 
     def replace(self, **changes) -> "MpcConfig":
         values = {f.name: getattr(self, f.name) for f in fields(self)}

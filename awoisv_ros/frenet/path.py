@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config_check import Limit, check_number
 from .angles import wrap_angle
 from .horizon import ReferenceHorizon
 from .profiles import finite_number
@@ -26,6 +27,10 @@ from .spline_fit import fit_tables
 from .yaml_io import read_mapping
 
 DEFAULT_DS = 0.05             # m, table spacing
+DS_LIMIT = Limit("m", 1e-3, 10.0)   # accepted table spacing
+MAX_LENGTH = 1e5              # m, longest accepted path (100 km)
+MAX_NODES = 2_000_000         # table nodes (length / ds), about 0.2 GB of tables
+MAX_KAPPA = 10.0              # 1/m, largest accepted |curvature| (radius >= 0.1 m)
 DEFAULT_SEARCH_WINDOW = 5.0   # m, half-width of the local projection search around s_hint
 HORIZON_MIN_SPEED = 0.5       # m/s, floor on the speed used to step along a horizon
 CLOSURE_TOL = 1e-3            # m and rad, allowed closing gap of a closed segment chain
@@ -54,6 +59,13 @@ class ReferencePath:
                 raise ValueError(f"{name}: contains NaN or Inf")
         if n < 2:
             raise ValueError("s: need at least 2 nodes")
+        if n > MAX_NODES:
+            raise ValueError(f"s: {n} nodes exceed the limit of {MAX_NODES} (length / ds)")
+        k_max = float(np.max(np.abs(arrays["kappa"])))
+        if k_max > MAX_KAPPA:
+            at = float(arrays["s"][int(np.argmax(np.abs(arrays["kappa"])))])
+            raise ValueError(f"kappa: |kappa| = {k_max:g} 1/m at s = {at:.3f} m exceeds {MAX_KAPPA:g} 1/m "
+                             f"(radius below {1.0 / MAX_KAPPA:g} m)")
         s = arrays["s"]
         if s[0] != 0.0 or np.any(np.diff(s) <= 0.0):
             raise ValueError("s: must start at 0 and increase strictly")
@@ -86,7 +98,7 @@ class ReferencePath:
         point-to-curve distance in m). Consecutive duplicate points raise unless dedupe=True (then
         they are dropped with a warning). e_psi_ref (rad) and v_ref (m/s, None: no speed reference)
         are constants along the path."""
-        ds = finite_number(ds, "ds", positive=True)
+        ds = check_number(ds, "ds", DS_LIMIT)
         s, x, y, psi, kappa = fit_tables(xy, smoothing, closed, ds, dedupe)
         e = finite_number(e_psi_ref, "e_psi_ref")
         if abs(e) >= 0.5 * math.pi:
@@ -107,10 +119,21 @@ class ReferencePath:
         v_ref(s); peak_speed: scale all target speeds so their maximum equals it (m/s); start:
         (x m, y m, psi rad) of the first node. closed=True requires the chain to end where it began.
         """
-        ds = finite_number(ds, "ds", positive=True)
+        ds = check_number(ds, "ds", DS_LIMIT)
         if not isinstance(segments, (list, tuple)) or not segments:
             raise ValueError("segments: must be a non-empty list")
         parsed = [seg if isinstance(seg, Segment) else parse_segment(seg, i) for i, seg in enumerate(segments)]
+        for i, seg in enumerate(parsed):   # bound of |kappa| over the segment, before sampling it
+            bound = max(abs(seg.k0), abs(seg.k0 + seg.k1 * seg.length)) + abs(seg.amp)
+            if bound > MAX_KAPPA:
+                raise ValueError(f"segments[{i}]: |kappa| up to {bound:g} 1/m exceeds {MAX_KAPPA:g} 1/m "
+                                 f"(radius below {1.0 / MAX_KAPPA:g} m)")
+        length = sum(seg.length for seg in parsed)
+        if length > MAX_LENGTH:
+            raise ValueError(f"segments: total length {length:g} m exceeds {MAX_LENGTH:g} m")
+        if length / ds > MAX_NODES:
+            raise ValueError(f"ds: {ds:g} m gives {length / ds:.3g} table nodes over {length:g} m, above the "
+                             f"limit of {MAX_NODES} (use a larger ds)")
         if speed is not None:
             speed = finite_number(speed, "speed", non_negative=True)
         if len(tuple(start)) != 3:

@@ -15,19 +15,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..config_check import is_number
+
 RAMP_SHAPES = ("linear", "cosine")
 _RAMP_KEYS = {"from", "to", "shape"}
 _SINE_KEYS = {"amplitude", "periods", "phase_deg", "offset"}
 
 
 def finite_number(value, field: str, *, positive: bool = False, non_negative: bool = False) -> float:
-    """float(value), or ValueError naming `field` if it is not a finite (positive) number."""
-    if isinstance(value, bool):
-        raise ValueError(f"{field}: must be a number, got {value!r}")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field}: must be a number, got {value!r}") from None
+    """float(value), or ValueError naming `field` if it is not a finite (positive) number (strict:
+    a string or a bool is not a number)."""
+    if not is_number(value):
+        raise ValueError(f"{field}: must be a number, got {type(value).__name__} {value!r}")
+    out = float(value)
     if not math.isfinite(out):
         raise ValueError(f"{field}: must be finite, got {value!r}")
     if positive and out <= 0.0:

@@ -18,6 +18,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..config_check import ConfigError
 from .path import ReferencePath
 from .profiles import finite_number
 from .speed import SpeedProfile
@@ -134,8 +135,10 @@ def load_scenario(name_or_path, speed: float | None = None) -> Scenario:
             speed=path.speed_profile.peak,
             speed_sweep=tuple(finite_number(v, "speed_sweep", positive=True) for v in data.get("speed_sweep") or ()),
             controllers=tuple(str(c) for c in data.get("controllers") or ()), source=source)
-    except ValueError as exc:
-        raise ValueError(f"{source}: {exc}") from None
+    except ConfigError as exc:
+        raise exc.in_file(source) from None
+    except ValueError as exc:   # the path and profile checks name the key in their message
+        raise ConfigError(source, None, str(exc)) from None
 
 
 def _initial(spec, path: ReferencePath) -> InitialState:

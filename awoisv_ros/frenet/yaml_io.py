@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
+from ..config_check import ConfigError, read_yaml
 
 PATH_KEYS = frozenset({"segments", "ds", "start", "closed", "speed", "speed_profile"})
 SCENARIO_KEYS = frozenset({"name", "description", "initial", "stop", "speed_sweep", "controllers", "extends"})
@@ -18,17 +18,12 @@ def read_mapping(path, _chain: tuple = ()) -> dict:
     path = Path(path).resolve()
     if path in _chain:
         raise ValueError(f"extends: cycle {' -> '.join(p.name for p in _chain + (path,))}")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read {path}: {exc}") from None
-    except yaml.YAMLError as exc:
-        raise ValueError(f"{path}: invalid YAML ({exc})") from None
+    data = read_yaml(path, "path/scenario")
     if not isinstance(data, dict):
-        raise ValueError(f"{path}: top level must be a mapping, got {type(data).__name__}")
-    unknown = sorted(set(data) - PATH_KEYS - SCENARIO_KEYS)
+        raise ConfigError(path, None, f"top level must be a mapping, got {type(data).__name__}")
+    unknown = sorted(set(map(str, data)) - PATH_KEYS - SCENARIO_KEYS)
     if unknown:
-        raise ValueError(f"{path}: unknown key(s) {unknown}; allowed {sorted(PATH_KEYS | SCENARIO_KEYS)}")
+        raise ConfigError(path, None, f"unknown key(s) {unknown}; allowed {sorted(PATH_KEYS | SCENARIO_KEYS)}")
     parent = data.pop("extends", None)
     if parent is None:
         return data

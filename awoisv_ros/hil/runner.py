@@ -27,7 +27,8 @@ import yaml
 
 from msg_bridge import DEFAULT_UDP_GROUP
 
-from ..nodes.params import MPC_FILE, NODES_FILE
+from ..config_check import ConfigError
+from ..nodes.params import MPC_FILE, NODES_FILE, check_params_files
 from . import isolation, pm_qos
 from .processes import ProcessGroup, ShmTracker, scheduling
 
@@ -97,10 +98,12 @@ class HilResult:
     cpu_latency_request: str = "off"   # real time: PM QoS wake-up latency request (hil/pm_qos.py)
     tracker_scheduling: str = "normal"   # real time: what the tracker processes got (SCHED_FIFO n / normal)
     plant_scheduling: str = "normal"     # real time: what the plant's process got
+    bag_complete: bool = True            # the recorder finished the bag (metadata.yaml written)
 
     @property
     def ok(self) -> bool:
-        return self.finished and not self.deaths and all(c == 0 for c in self.exit_codes.values())
+        return self.finished and not self.deaths and all(c == 0 for c in self.exit_codes.values()) \
+            and self.bag_complete
 
 
 def resolve_mode(requested: str) -> str:
@@ -290,9 +293,13 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     domain = opts.domain_id if opts.domain_id is not None else 1 + os.getpid() % 100
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = Path(opts.out).resolve() / f"{Path(opts.scenario).stem}_{opts.controller}_{stamp}_{os.getpid()}"
-    run_dir.mkdir(parents=True)
     over = run_dir / "overrides.yaml"
-    over.write_text(yaml.safe_dump(overrides(opts, mode, run_dir), sort_keys=False))
+    try:
+        run_dir.mkdir(parents=True)
+        over.write_text(yaml.safe_dump(overrides(opts, mode, run_dir), sort_keys=False))
+    except OSError as exc:
+        raise ConfigError(None, "--out", f"cannot create the run directory {run_dir}: {exc.strerror or exc}") from None
+    check_params_files([NODES_FILE, MPC_FILE, over])   # bad configuration fails before any node starts
     env = isolation.ros_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
@@ -390,14 +397,25 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                        removed, sorted(shm.candidates()), plant, cpu,
                        _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling,
                        plant_scheduling)
-    if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
+    bag = run_dir / "bag"
+    if bag.is_dir() and not (bag / "metadata.yaml").is_file():
+        result.bag_complete = False
+        result.errors.append(f"bag: unfinished (no metadata.yaml; recorder killed or disk full): the report "
+                             f"reads its intact part, `awoisv-bag-reindex {bag}` rebuilds it")
+    if opts.report and bag.is_dir():
         from ..bag.report import report
 
         try:
-            result.metrics = report(run_dir / "bag", run_dir / "report")
-        except ValueError as exc:
+            result.metrics = report(bag, run_dir / "report")
+        except (ValueError, OSError) as exc:
             result.errors.append(f"report: {exc}")
-    (run_dir / "hil_summary.json").write_text(json.dumps(asdict(result), indent=2, default=str))
+    summary = json.dumps(asdict(result), indent=2, default=str)
+    try:
+        (run_dir / "hil_summary.json").write_text(summary)
+    except OSError as exc:   # e.g. the disk is full: the summary must not be lost
+        log(f"awoisv-hil: ERROR cannot write {run_dir / 'hil_summary.json'}: {exc.strerror or exc}; "
+            f"the summary follows")
+        log(summary)
     return result
 
 

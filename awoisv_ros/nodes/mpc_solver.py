@@ -14,7 +14,7 @@ from dataclasses import fields
 from rclpy.node import Node
 
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
-from ..control.config import CONTROLLER_NAMES
+from ..control.config import CONTROLLER_NAMES, LIMITS as CONTROLLER_LIMITS
 from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
@@ -58,7 +58,8 @@ def controller_params() -> tuple[Param, ...]:
             continue
         check, rule = (one_of(*CONTROLLER_NAMES), "a controller name") if f.name == "controller" else (None, "")
         out.append(Param(f.name, getattr(defaults, f.name), CONTROLLER_UNITS.get(f.name, "see config/mpc.yaml"),
-                         comments.get(f.name, "controller parameter, see config/mpc.yaml"), check, rule))
+                         comments.get(f.name, "controller parameter, see config/mpc.yaml"), check, rule,
+                         CONTROLLER_LIMITS.get(f.name) if f.type in ("float", "int") else None))
     return tuple(out)
 
 

@@ -1,16 +1,25 @@
 """Typed ROS parameter declarations with units (one table per node, checked against config/nodes.yaml).
 
-`Param(name, default, unit, description)`: the ROS type follows the default (bool, int, float, str,
-list of float, list of str). Nodes declare their table with `declare(node, PARAMS)`, which returns
-a plain dict and raises ValueError naming the parameter when a value is out of its `check`.
+`Param(name, default, unit, description, check, rule, limit)`: the ROS type follows the default
+(bool, int, float, str, list of float, list of str); `limit` (config_check.Limit) is the physical
+range, declared to ROS as a FloatingPointRange/IntegerRange. Nodes declare their table with
+`declare(node, PARAMS)`, which returns a plain dict and raises ConfigError naming the parameter
+(and the params files) for a wrong type, a value outside its range or `check`, or a parameter in
+the files that the node does not declare. `check_params_files` runs the same checks on the files
+before any node starts (the HIL runner), naming the file and the key.
 """
 from __future__ import annotations
 
+import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+
+from ..config_check import ConfigError, Limit, check_number, is_number, read_yaml
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
 NODES_FILE = CONFIG_DIR / "nodes.yaml"
@@ -32,6 +41,7 @@ class Param:
     description: str
     check: Callable[[Any], bool] | None = None
     rule: str = ""
+    limit: Limit | None = None
 
     @property
     def ros_type(self) -> int:
@@ -60,20 +70,124 @@ def one_of(*choices):
     return lambda x: x in choices
 
 
+def _descriptor(p: Param) -> ParameterDescriptor:
+    descriptor = ParameterDescriptor(name=p.name, type=p.ros_type, description=f"{p.description} [{p.unit}]")
+    lim = p.limit
+    if lim is not None and math.isfinite(lim.lo) and math.isfinite(lim.hi):
+        if p.ros_type == ParameterType.PARAMETER_DOUBLE:
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(lim.lo), to_value=float(lim.hi),
+                                                                  step=0.0)]
+        elif p.ros_type == ParameterType.PARAMETER_INTEGER:
+            descriptor.integer_range = [IntegerRange(from_value=int(lim.lo), to_value=int(lim.hi), step=1)]
+    return descriptor
+
+
+def check_value(p: Param, value, key: str, file=None):
+    """`value` of parameter `p` checked for its type (as ROS: no int for a double, no bool for a
+    number), its limit and its check; ConfigError naming file and key."""
+    default = p.default
+    if isinstance(default, (list, tuple)):
+        kind = type(default[0])
+        if not isinstance(value, (list, tuple)) or not all(
+                isinstance(v, kind) and not (kind is not bool and isinstance(v, bool)) for v in value):
+            raise ConfigError(file, key, f"must be a list of {kind.__name__}, got {value!r}")
+        value = list(value)
+    elif isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(file, key, f"must be true or false, got {value!r}")
+    elif isinstance(default, (int, float)):
+        if not is_number(value) or (isinstance(default, int) and not isinstance(value, int)) or \
+                (isinstance(default, float) and not isinstance(value, float)):
+            raise ConfigError(file, key, f"must be {'an integer' if isinstance(default, int) else 'a float (e.g. 1.0)'}, "
+                              f"got {type(value).__name__} {value!r}")
+        value = check_number(value, key, p.limit, integer=isinstance(default, int), file=file)
+    elif not isinstance(value, str):
+        raise ConfigError(file, key, f"must be a string, got {type(value).__name__} {value!r}")
+    if p.check is not None and not p.check(value):
+        raise ConfigError(file, key, f"{value!r}: {p.rule or 'out of range'}")
+    return value
+
+
+def _params_files(argv) -> str:
+    files = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
+    return ", ".join(files) or None
+
+
 def declare(node, params) -> dict:
-    """Declare every Param on `node` (values from --params-file or overrides) and return them."""
+    """Declare every Param on `node` (values from --params-file or overrides) and return them;
+    ConfigError for a bad value or for a parameter the node does not declare."""
+    files = _params_files(sys.argv)
+    where = f"{node.get_name()}."
     values = {}
     for p in params:
-        descriptor = ParameterDescriptor(name=p.name, type=p.ros_type,
-                                         description=f"{p.description} [{p.unit}]")
         default = list(p.default) if isinstance(p.default, tuple) else p.default
-        value = node.declare_parameter(p.name, default, descriptor).value
+        try:
+            value = node.declare_parameter(p.name, default, _descriptor(p)).value
+        except ParameterException as exc:
+            raise ConfigError(files, where + p.name, " ".join(str(exc).split())) from None
         if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
             value = list(value)
-        if p.check is not None and not p.check(value):
-            raise ValueError(f"parameter {p.name} = {value!r}: {p.rule or 'out of range'}")
-        values[p.name] = value
+        values[p.name] = check_value(p, value, where + p.name, files)
+    unknown = sorted(n for n in getattr(node, "_parameter_overrides", {}) if not node.has_parameter(n))
+    if unknown:
+        raise ConfigError(files, where.rstrip("."), f"unknown parameter(s) {', '.join(unknown)}; declared: "
+                          f"{', '.join(p.name for p in params)}")
     return values
+
+
+def node_tables() -> dict:
+    """Node name -> its Param table (imported here, late: the node modules import this one)."""
+    from . import can_bridge, mpc_solver, path_preprocessor, plant_simulator, recorder, wheel_angles
+    return {"path_preprocessor": path_preprocessor.PARAMS, "mpc_solver": mpc_solver.PARAMS,
+            "wheel_angles": wheel_angles.PARAMS, "can_bridge": can_bridge.PARAMS,
+            "plant_simulator": plant_simulator.PARAMS, "recorder": recorder.PARAMS}
+
+
+_ROS_OWN = {"use_sim_time": Param("use_sim_time", False, "-", "rclpy: use /clock")}
+
+
+def check_params_files(paths) -> dict:
+    """Check ROS 2 params files (node: ros__parameters: {...}) against the node tables: structure,
+    unknown nodes and parameters, types, ranges; later files override earlier ones. Returns
+    node -> {parameter: value} merged; ConfigError naming the file and node.parameter."""
+    tables = node_tables()
+    merged: dict[str, dict] = {}
+    for path in paths:
+        data = read_yaml(path, "ROS parameter")
+        if not isinstance(data, dict) or not data:
+            raise ConfigError(path, None, "expected a mapping node_name: {ros__parameters: {...}}")
+        for node, block in data.items():
+            if node not in tables:
+                raise ConfigError(path, str(node), f"unknown node; expected one of {', '.join(tables)}")
+            if not isinstance(block, dict) or set(block) != {"ros__parameters"} or \
+                    not isinstance(block["ros__parameters"], dict):
+                raise ConfigError(path, node, "needs exactly one key, ros__parameters, holding a mapping")
+            table = {**_ROS_OWN, **{p.name: p for p in tables[node]}}
+            for key, value in block["ros__parameters"].items():
+                if key not in table:
+                    raise ConfigError(path, f"{node}.{key}", "unknown parameter (not declared by the node)")
+                merged.setdefault(node, {})[key] = check_value(table[key], value, f"{node}.{key}", path)
+    _check_core_files(merged, ", ".join(map(str, paths)))
+    return merged
+
+
+def _check_core_files(merged: dict, files: str) -> None:
+    """The values the ROS-free core checks as a whole: the controller configuration and the
+    vehicle and plant files the nodes name."""
+    from ..control.config import MpcConfig
+    from ..sim.config import DEFAULT_PLANT_FILE, PlantConfig
+    from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+
+    controller = {k: v for k, v in merged.get("mpc_solver", {}).items() if k in MpcConfig.__dataclass_fields__}
+    try:
+        MpcConfig.from_dict(controller)
+    except ConfigError as exc:
+        raise ConfigError(files, f"mpc_solver.{exc.key}", exc.reason) from None
+    for node, values in merged.items():
+        if values.get("vehicle_file"):
+            VehicleParams.from_yaml(config_path(values["vehicle_file"], DEFAULT_VEHICLE_FILE))
+        if values.get("plant_file"):
+            PlantConfig.from_yaml(config_path(values["plant_file"], DEFAULT_PLANT_FILE))
 
 
 def config_path(value: str, default: Path) -> Path:

@@ -16,6 +16,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 from rclpy.node import Node
 
+from ..control.config import LIMITS as CONTROLLER_LIMITS
 from ..frenet import ReferencePath, load_scenario
 from ..frenet.horizon import horizon_speed
 from . import conversions as cv
@@ -34,10 +35,12 @@ PARAMS = (
           one_of("scenario", "topic"), "scenario or topic"),
     Param("topic_path_speed", 2.0, "m/s", "constant reference speed of a path taken from the topic",
           positive, "> 0"),
-    Param("horizon", 20, "stages", "MPC horizon N; must equal mpc_solver.horizon", positive, "> 0"),
+    Param("horizon", 20, "stages", "MPC horizon N; must equal mpc_solver.horizon", positive, "> 0",
+          CONTROLLER_LIMITS["horizon"]),
     Param("mpc_period", 0.25, "s", "spacing of the MPC stages; must equal mpc_solver.mpc_period",
-          positive, "> 0"),
-    Param("control_period", 0.02, "s", "odometry period (time base of the watchdog)", positive, "> 0"),
+          positive, "> 0", CONTROLLER_LIMITS["mpc_period"]),
+    Param("control_period", 0.02, "s", "odometry period (time base of the watchdog)", positive, "> 0",
+          CONTROLLER_LIMITS["control_period"]),
     Param("watchdog_periods", 3, "periods", "odometry older than this -> ERROR diagnostic", positive, "> 0"),
     Param("duration", 0.0, "s", "report 'finished' after this time from the first odometry "
           "(0: the scenario's stop rule only)", non_negative, ">= 0"),

@@ -23,6 +23,7 @@ from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from ..bag.writer import FLUSH_PERIOD, STORAGES, BagWriteError, BagWriter, qos as bag_qos
 from . import qos
 from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, DiagnosticReporter
+from ..config_check import ConfigError, Limit
 from .params import Param, declare, one_of, positive
 from .runtime import main_for
 
@@ -37,8 +38,7 @@ PARAMS = (
     Param("match_check_period", 0.1, "s", "period of the check which topics have matched a publisher "
           "(a change is reported on /diagnostics at once)", positive, "> 0"),
     Param("flush_period", FLUSH_PERIOD, "s", "MCAP: messages are handed to the kernel at least this often "
-          "(bag time and steady time); a killed recorder loses at most this much", lambda v: 0 < v <= 10.0,
-          "in (0, 10]"),
+          "(bag time and steady time); a killed recorder loses at most this much", limit=Limit("s", 0.001, 10.0)),
 )
 
 
@@ -50,7 +50,10 @@ class RecorderNode(Node):
         if unknown:
             raise ValueError(f"parameter topics: not project topics: {unknown}")
         path = p["bag_path"] or datetime.datetime.now().strftime("awoisv_%Y%m%d_%H%M%S")
-        self.bag = BagWriter(path, p["storage"], flush_period=p["flush_period"])
+        try:
+            self.bag = BagWriter(path, p["storage"], flush_period=p["flush_period"])
+        except (BagWriteError, ValueError) as exc:
+            raise ConfigError(None, "recorder.bag_path", str(exc)) from None
         for entry in p["metadata"]:
             key, _, value = entry.partition("=")
             self.bag.set_metadata(key.strip(), value.strip())
