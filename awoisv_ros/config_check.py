@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,3 +97,17 @@ def read_yaml(path, what: str = "configuration"):
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise ConfigError(path, None, f"YAML syntax error{at}: {problem}") from None
+
+
+def writable_dir(path, key: str = "--out") -> Path:
+    """Create directory `path` (parents too) and check a file can be created in it, so a run
+    fails before it starts rather than when it writes its results; ConfigError otherwise."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".awoisv_write_check_{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(None, key, f"cannot write into {path}: {exc.strerror or exc}") from None
+    return path

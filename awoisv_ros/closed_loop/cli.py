@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..config_check import writable_dir
 from ..control import CONTROLLER_NAMES, MpcConfig
 from ..control.config import DEFAULT_MPC_FILE
 from ..frenet import Scenario, available_scenarios, load_scenario
@@ -90,10 +91,9 @@ def run_and_write(scenario: Scenario, controller: str, settings: RunSettings, ou
                   duration: float | None = None, progress: bool = False) -> ClosedLoopResult:
     """Simulate one run and write timeseries.csv, metrics.json and the run figures into out_dir."""
     vehicle, mpc, plant = settings.load()
+    out_dir = writable_dir(out_dir)   # before the run: an unwritable --out must not lose its results
     result = simulate(scenario, controller, vehicle=vehicle, mpc_config=mpc, plant_config=plant,
                       duration=duration, progress=progress)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     result.to_csv(out_dir / "timeseries.csv")
     (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, allow_nan=False) + "\n")
     plots.plot_run(result, scenario.path, out_dir)
@@ -124,6 +124,7 @@ def main(argv=None) -> int:
     try:
         scenario = load_scenario(args.scenario, speed=args.speed)
         _, mpc, _ = settings.load()
+        writable_dir(args.out)
     except ValueError as exc:
         parser.error(str(exc) if "unknown scenario" not in str(exc)
                      else f"unknown scenario {args.scenario!r}; available: {', '.join(available_scenarios())}")
