@@ -124,11 +124,14 @@ def main(argv=None) -> int:
     try:
         scenario = load_scenario(args.scenario, speed=args.speed)
         _, mpc, _ = settings.load()
-        writable_dir(args.out)
     except ValueError as exc:
         parser.error(str(exc) if "unknown scenario" not in str(exc)
                      else f"unknown scenario {args.scenario!r}; available: {', '.join(available_scenarios())}")
     check_duration(parser, args.duration, mpc)
+    try:
+        writable_dir(args.out)
+    except ValueError as exc:
+        parser.error(str(exc))
     result = run_and_write(scenario, args.controller, settings, args.out, args.duration, progress=not args.quiet)
     if not args.quiet:
         m = result.metrics
