@@ -241,10 +241,19 @@ class _Monitor:
         self._rclpy.try_shutdown(context=self.context)
 
 
-def _latency(stats_file: Path) -> dict:
-    if not stats_file.is_file():
+def _stats(path: Path, errors: list) -> dict:
+    """A node's stats file ({} if absent); one that cannot be read (e.g. cut off by a full disk)
+    is an error of the run, not a crash of the runner."""
+    if not path.is_file():
         return {}
-    data = json.loads(stats_file.read_text())
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        errors.append(f"{path.name}: unreadable ({exc})")
+        return {}
+
+
+def _latency(data: dict) -> dict:
     lat = np.asarray(data.get("latency_ms", []), dtype=float)
     out = {k: data[k] for k in ("cycles", "safe_stop_cycles", "send_errors") if k in data}
     if lat.size:
@@ -389,13 +398,14 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     wall = time.monotonic() - t0
     for d in deaths:
         codes.pop(d["process"], None)
-    plant = json.loads((run_dir / "plant_stats.json").read_text()) if (run_dir / "plant_stats.json").is_file() else {}
+    stats_errors: list = []
+    plant = _stats(run_dir / "plant_stats.json", stats_errors)
+    latency = _latency(_stats(run_dir / "can_bridge_stats.json", stats_errors))
     result = HilResult(str(run_dir), str(run_dir / "bag"), mode, domain, finished, wall,
                        plant.get("sim_time_s", sim_time), codes, deaths,
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
-                       + (["interrupted"] if interrupted else []),
-                       removed, sorted(shm.candidates()), plant, cpu,
-                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling,
+                       + (["interrupted"] if interrupted else []) + stats_errors,
+                       removed, sorted(shm.candidates()), plant, cpu, latency, None, cpu_latency_request, tracker_scheduling,
                        plant_scheduling)
     bag = run_dir / "bag"
     if bag.is_dir() and not (bag / "metadata.yaml").is_file():
