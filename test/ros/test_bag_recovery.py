@@ -244,3 +244,15 @@ def test_report_summary_is_json_on_stdout(tmp_path):
     out = subprocess.run([sys.executable, "-m", "awoisv_ros.bag.report", str(bag), "--no-plots"],
                          capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0 and json.loads(out.stdout)["samples"] > 0
+
+
+def test_finished_bag_with_a_cut_off_summary_is_read_from_its_records(tmp_path):
+    """metadata.yaml present but the MCAP's summary cut off (e.g. the disk filled up during close)."""
+    bag, last_ns = _killed_bag(tmp_path, 100)
+    reindex(bag)                                   # a finished bag ...
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[:-200])                  # ... whose footer and part of the summary are gone
+    run = read_run(bag)
+    assert run.unfinished.startswith("unfinished MCAP")
+    assert int(run.get("/awoisv/mpc_status").stamp_ns.max()) == last_ns   # every message is still there
