@@ -248,8 +248,11 @@ def test_report_summary_is_json_on_stdout(tmp_path):
 
 def test_finished_bag_with_a_cut_off_summary_is_read_from_its_records(tmp_path):
     """metadata.yaml present but the MCAP's summary cut off (e.g. the disk filled up during close)."""
-    bag, last_ns = _killed_bag(tmp_path, 100)
+    bag, _ = _killed_bag(tmp_path, 100)
     reindex(bag)                                   # a finished bag ...
+    complete = read_run(bag)
+    assert complete.unfinished == ""
+    last_ns = int(complete.get("/awoisv/mpc_status").stamp_ns.max())
     mcap = next(bag.glob("*.mcap"))
     data = mcap.read_bytes()
     mcap.write_bytes(data[:-200])                  # ... whose footer and part of the summary are gone
