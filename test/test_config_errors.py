@@ -9,14 +9,14 @@ import pytest
 import yaml
 
 from awoisv_ros.config_check import ConfigError, read_yaml
-from awoisv_ros.control.config import DEFAULT_MPC_FILE, MpcConfig
+from awoisv_ros.control.config import MpcConfig, default_mpc_file
 from awoisv_ros.frenet import ReferencePath, load_scenario
 from awoisv_ros.sim.config import PlantConfig
-from awoisv_ros.vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+from awoisv_ros.vehicle import VehicleParams, default_vehicle_file
 
 
 def _mpc_file(tmp_path, **changes):
-    data = yaml.safe_load(DEFAULT_MPC_FILE.read_text())
+    data = yaml.safe_load(default_mpc_file().read_text())
     data["mpc_solver"]["ros__parameters"].update(changes)
     path = tmp_path / "mpc.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -24,7 +24,7 @@ def _mpc_file(tmp_path, **changes):
 
 
 def _vehicle_file(tmp_path, **changes):
-    data = yaml.safe_load(DEFAULT_VEHICLE_FILE.read_text())
+    data = yaml.safe_load(default_vehicle_file().read_text())
     data["vehicle"].update(changes)
     path = tmp_path / "vehicle.yaml"
     path.write_text(yaml.safe_dump(data))

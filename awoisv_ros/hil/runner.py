@@ -25,10 +25,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from msg_bridge import DEFAULT_UDP_GROUP
+from msg_bridge import DEFAULT_UDP_GROUP, SPEED_REF_LIMIT_MPS
 
 from ..config_check import ConfigError
-from ..nodes.params import MPC_FILE, NODES_FILE, check_params_files
+from ..nodes.params import check_params_files, mpc_file, nodes_file
+from ..resources import describe
 from . import isolation, pm_qos
 from .processes import ProcessGroup, ShmTracker, scheduling
 
@@ -297,6 +298,9 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
     plant_priority = plant_rt_priority(opts.rt_priority, opts.plant_rt_priority)
     scenario = load_scenario(opts.scenario, speed=opts.speed)
+    if scenario.speed > SPEED_REF_LIMIT_MPS:
+        raise ValueError(f"speed: the scenario's peak {scenario.speed:g} m/s exceeds what the CAN link carries "
+                         f"(DriveCmd.SpeedRef, +-{SPEED_REF_LIMIT_MPS:g} m/s in msg_bridge/awoisv.dbc)")
     sim_end = opts.duration or scenario.max_time
     timeout = opts.timeout or (sim_end + 60.0 if opts.realtime else 60.0 + 5.0 * sim_end)
     domain = opts.domain_id if opts.domain_id is not None else 1 + os.getpid() % 100
@@ -308,7 +312,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         over.write_text(yaml.safe_dump(overrides(opts, mode, run_dir), sort_keys=False))
     except OSError as exc:
         raise ConfigError(None, "--out", f"cannot create the run directory {run_dir}: {exc.strerror or exc}") from None
-    check_params_files([NODES_FILE, MPC_FILE, over])   # bad configuration fails before any node starts
+    check_params_files([nodes_file(), mpc_file(), over])   # bad configuration fails before any node starts
     env = isolation.ros_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
@@ -324,7 +328,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         rt = 0
         if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
             rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
-        procs.start(name, _argv(nodes, [NODES_FILE, MPC_FILE, over]), extra, rt)
+        procs.start(name, _argv(nodes, [nodes_file(), mpc_file(), over]), extra, rt)
     tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
     plant_scheduling = scheduling(procs.procs[plant_proc].pid)
     if opts.realtime:
@@ -432,7 +436,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     ap = argparse.ArgumentParser(prog="awoisv-hil", description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="case3", help="scenario name or YAML file (default case3)")
+    ap.add_argument("--scenario", default="case3", help="scenario name or YAML file (default case3: "
+                    f"{describe('config/scenarios/case3.yaml')}); node parameters from {describe('config/nodes.yaml')}")
     ap.add_argument("--controller", default="ft-ltvmpc", help="ltvmpc | t-ltvmpc | ft-ltvmpc | nmpc | cmpc")
     ap.add_argument("--speed", type=float, help="peak speed override, m/s")
     ap.add_argument("--duration", type=float, help="stop after this much scenario time, s")
@@ -455,7 +460,8 @@ def main(argv=None) -> int:
                          f"tracker's; 0 = normal scheduling (default {PLANT_RT_PRIORITY}, or one below a lower "
                          f"tracker priority)")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
-    ap.add_argument("--no-report", action="store_true")
+    ap.add_argument("--no-report", action="store_true",
+                    help="skip the report (metrics.json and figures from the bag) after the run")
     args = ap.parse_args(argv)
     if args.can == "auto" and not isolation.in_private_netns() and isolation.unshare_flags() is not None:
         isolation.reexec_in_netns([sys.executable, "-m", "awoisv_ros.hil.runner", *argv])

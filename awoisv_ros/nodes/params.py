@@ -7,6 +7,7 @@ range, declared to ROS as a FloatingPointRange/IntegerRange. Nodes declare their
 (and the params files) for a wrong type, a value outside its range or `check`, or a parameter in
 the files that the node does not declare. `check_params_files` runs the same checks on the files
 before any node starts (the HIL runner), naming the file and the key.
+`help_text` is what a node prints for --help. Config files are found by awoisv_ros.resources.
 """
 from __future__ import annotations
 
@@ -20,10 +21,7 @@ from rclpy.exceptions import ParameterException
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 
 from ..config_check import ConfigError, Limit, check_number, is_number, read_yaml
-
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
-NODES_FILE = CONFIG_DIR / "nodes.yaml"
-MPC_FILE = CONFIG_DIR / "mpc.yaml"
+from ..resources import config_file, describe
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
@@ -42,6 +40,13 @@ class Param:
     check: Callable[[Any], bool] | None = None
     rule: str = ""
     limit: Limit | None = None
+    default_file: str = ""   # share-layout file the default stands for, e.g. config/vehicle_4axle.yaml
+
+    def describe_default(self) -> str:
+        """The default, with the file it resolves to for file parameters."""
+        if not self.default_file:
+            return repr(self.default)
+        return f"{self.default!r} -> {describe(self.default_file)}"
 
     @property
     def ros_type(self) -> int:
@@ -71,7 +76,10 @@ def one_of(*choices):
 
 
 def _descriptor(p: Param) -> ParameterDescriptor:
-    descriptor = ParameterDescriptor(name=p.name, type=p.ros_type, description=f"{p.description} [{p.unit}]")
+    text = f"{p.description} [{p.unit}]"
+    if p.default_file:
+        text += f"; default {p.describe_default()}"
+    descriptor = ParameterDescriptor(name=p.name, type=p.ros_type, description=text)
     lim = p.limit
     if lim is not None and math.isfinite(lim.lo) and math.isfinite(lim.hi):
         if p.ros_type == ParameterType.PARAMETER_DOUBLE:
@@ -175,8 +183,8 @@ def _check_core_files(merged: dict, files: str) -> None:
     """The values the ROS-free core checks as a whole: the controller configuration and the
     vehicle and plant files the nodes name."""
     from ..control.config import MpcConfig
-    from ..sim.config import DEFAULT_PLANT_FILE, PlantConfig
-    from ..vehicle import DEFAULT_VEHICLE_FILE, VehicleParams
+    from ..sim.config import PLANT_FILE, PlantConfig
+    from ..vehicle import VEHICLE_FILE, VehicleParams
 
     controller = {k: v for k, v in merged.get("mpc_solver", {}).items() if k in MpcConfig.__dataclass_fields__}
     try:
@@ -185,16 +193,39 @@ def _check_core_files(merged: dict, files: str) -> None:
         raise ConfigError(files, f"mpc_solver.{exc.key}", exc.reason) from None
     for node, values in merged.items():
         if values.get("vehicle_file"):
-            VehicleParams.from_yaml(config_path(values["vehicle_file"], DEFAULT_VEHICLE_FILE))
+            VehicleParams.from_yaml(config_path(values["vehicle_file"], VEHICLE_FILE))
         if values.get("plant_file"):
-            PlantConfig.from_yaml(config_path(values["plant_file"], DEFAULT_PLANT_FILE))
+            PlantConfig.from_yaml(config_path(values["plant_file"], PLANT_FILE))
 
 
-def config_path(value: str, default: Path) -> Path:
-    """A config file parameter: '' -> the package default, relative -> under the package config dir."""
-    if not value:
-        return default
-    path = Path(value)
-    if not path.is_absolute() and not path.exists():
-        path = CONFIG_DIR / path
-    return path
+def nodes_file() -> Path:
+    """config/nodes.yaml of the installed package (or the source tree)."""
+    return config_file("nodes.yaml")
+
+
+def mpc_file() -> Path:
+    """config/mpc.yaml of the installed package (or the source tree)."""
+    return config_file("mpc.yaml")
+
+
+def config_path(value: str, default_name: str) -> Path:
+    """A config file parameter: '' -> the package's `default_name` (e.g. 'vehicle_4axle.yaml'); an
+    absolute or existing path as given; another relative path -> under the package config dir.
+    ValueError (naming every place searched) when there is no such file."""
+    try:
+        return config_file(default_name, value or None)
+    except FileNotFoundError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def help_text(node: str, params, extra: str = "") -> str:
+    """--help of a node: usage and every parameter with type, unit, default and description."""
+    lines = [f"usage: {node} [-h] [--ros-args [-p NAME:=VALUE ...] [--params-file FILE]]", "",
+             f"ROS 2 node {node} of awoisv_ros. Parameters (name: type [unit] = default; description):"]
+    for p in params:
+        lines.append(f"  {p.name}: {p.type_name} [{p.unit}] = {p.describe_default()}")
+        lines.append(f"      {p.description}" + (f" ({p.rule})" if p.rule else ""))
+    lines += ["", f"Parameter file with every node's defaults: {describe('config/nodes.yaml')}"]
+    if extra:
+        lines.append(extra)
+    return "\n".join(lines)

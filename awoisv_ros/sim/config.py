@@ -6,7 +6,9 @@ from pathlib import Path
 
 from ..config_check import ConfigError, Limit, check_number, read_yaml
 
-DEFAULT_PLANT_FILE = Path(__file__).resolve().parent.parent.parent / "config" / "plant.yaml"
+from ..resources import config_file
+
+PLANT_FILE = "plant.yaml"  # default plant configuration, found by resources.config_file
 MAX_DT = 0.002  # s, the plant must integrate at >= 500 Hz
 TIRE_MODELS = ("magic_formula", "fiala")
 
@@ -35,6 +37,11 @@ LIMITS = {
     "noise_speed": _NOISE, "noise_wheel_angle": _NOISE, "noise_wheel_speed": _NOISE,
 }
 
+
+
+def default_plant_file() -> Path:
+    """The default plant file where the package is installed (or in the source tree)."""
+    return config_file(PLANT_FILE)
 
 @dataclass(frozen=True)
 class PlantConfig:
@@ -106,9 +113,10 @@ class PlantConfig:
         return cls(**data)
 
     @classmethod
-    def from_yaml(cls, path: str | Path = DEFAULT_PLANT_FILE) -> "PlantConfig":
-        """Load a YAML file holding a top-level `plant:` mapping (or the bare mapping)."""
-        path = Path(path)
+    def from_yaml(cls, path: str | Path | None = None) -> "PlantConfig":
+        """Load a YAML file holding a top-level `plant:` mapping (or the bare mapping);
+        None: the default plant file (config/plant.yaml, see resources.py)."""
+        path = Path(path) if path is not None else default_plant_file()
         data = read_yaml(path, "plant")
         if isinstance(data, dict) and "plant" in data:
             data = data["plant"]

@@ -14,14 +14,14 @@ from rclpy.parameter import Parameter  # noqa: E402
 
 from awoisv_ros.config_check import ConfigError  # noqa: E402
 from awoisv_ros.hil import runner  # noqa: E402
-from awoisv_ros.nodes.params import MPC_FILE, NODES_FILE, check_params_files  # noqa: E402
+from awoisv_ros.nodes.params import check_params_files, mpc_file, nodes_file  # noqa: E402
 from awoisv_ros.nodes.recorder import RecorderNode  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 def _nodes_file(tmp_path, node, **changes):
-    data = yaml.safe_load(NODES_FILE.read_text())
+    data = yaml.safe_load(nodes_file().read_text())
     data[node]["ros__parameters"].update(changes)
     path = tmp_path / "nodes.yaml"
     path.write_text(yaml.safe_dump(data))
@@ -29,7 +29,7 @@ def _nodes_file(tmp_path, node, **changes):
 
 
 def test_the_packaged_params_files_pass():
-    merged = check_params_files([NODES_FILE, MPC_FILE])
+    merged = check_params_files([nodes_file(), mpc_file()])
     assert merged["mpc_solver"]["horizon"] == 20 and merged["recorder"]["flush_period"] == 0.5
 
 
@@ -45,7 +45,7 @@ def test_the_packaged_params_files_pass():
 def test_params_file_values_are_checked_before_a_run(tmp_path, node, changes, key, reason):
     path = _nodes_file(tmp_path, node, **changes)
     with pytest.raises(ConfigError, match=reason) as err:
-        check_params_files([path, MPC_FILE])
+        check_params_files([path, mpc_file()])
     assert err.value.key == key and str(path) in str(err.value)
 
 
