@@ -91,15 +91,10 @@ class _Buf:
 
 
 def _decompress(data: bytes, compression: str, size: int) -> bytes:
+    """Chunk payload; the recorder writes uncompressed chunks (other bags: rosbags' own reader)."""
     if compression == "":
         return data
-    if compression == "zstd":
-        import zstandard
-        return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-    if compression == "lz4":
-        import lz4.frame
-        return lz4.frame.decompress(data)
-    raise ValueError(f"unsupported chunk compression {compression!r}")
+    raise ValueError(f"compressed chunks ({compression!r}) are not recovered")
 
 
 def _records(scan: McapScan, buf: _Buf, in_chunk: bool) -> None:
