@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..config_check import writable_dir
 from ..control import CONTROLLER_NAMES, MpcConfig
 from ..frenet import Scenario, available_scenarios, load_scenario
 from ..metrics import SMOOTHNESS_WINDOW
@@ -94,10 +95,9 @@ def run_and_write(scenario: Scenario, controller: str, settings: RunSettings, ou
     """Simulate one run and write timeseries.csv, metrics.json and (plots=True) the run figures
     into out_dir (progress as in runner.simulate)."""
     vehicle, mpc, plant = settings.load()
+    out_dir = writable_dir(out_dir)   # before the run: an unwritable --out must not lose its results
     result = simulate(scenario, controller, vehicle=vehicle, mpc_config=mpc, plant_config=plant,
                       duration=duration, progress=progress)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     result.to_csv(out_dir / "timeseries.csv")
     (out_dir / "metrics.json").write_text(json.dumps(result.metrics, indent=2, allow_nan=False) + "\n")
     if plots:
@@ -137,6 +137,10 @@ def main(argv=None) -> int:
         parser.error(str(exc) if "unknown scenario" not in str(exc)
                      else f"unknown scenario {args.scenario!r}; available: {', '.join(available_scenarios())}")
     check_duration(parser, args.duration, mpc)
+    try:
+        writable_dir(args.out)
+    except ValueError as exc:
+        parser.error(str(exc))
     result = run_and_write(scenario, args.controller, settings, args.out, args.duration,
                            progress=False if args.quiet else None, plots=not args.no_plots)
     if not args.quiet:

@@ -35,7 +35,8 @@ import yaml
 
 from msg_bridge import DEFAULT_UDP_GROUP, SPEED_REF_LIMIT_MPS
 
-from ..nodes.params import mpc_file, nodes_file
+from ..config_check import ConfigError
+from ..nodes.params import check_params_files, mpc_file, nodes_file
 from ..progress import ScenarioProgress
 from ..resources import describe
 from . import isolation, pm_qos
@@ -110,10 +111,12 @@ class HilResult:
     plant_scheduling: str = "normal"     # real time: what the plant's process got
     failure: str = ""                    # why the run did not reach the scenario's end ('' if it did)
     removed_dead_run_shm: list = field(default_factory=list)   # removed at start: left by dead runs
+    bag_complete: bool = True            # the recorder finished the bag (metadata.yaml written)
 
     @property
     def ok(self) -> bool:
-        return self.finished and not self.deaths and all(c == 0 for c in self.exit_codes.values())
+        return self.finished and not self.deaths and all(c == 0 for c in self.exit_codes.values()) \
+            and self.bag_complete
 
     @property
     def status(self) -> str:
@@ -135,6 +138,16 @@ def finish_failure(values: dict, stop_s: float, end_t: float, run_time: float, s
         return (f"path_preprocessor reported 'finished' at t = {t:.2f} s of odometry time, but the run's "
                 f"clock is at {run_time:.2f} s (bad odometry stamps?)")
     return ""
+
+
+def _save_summary(path: Path, data: dict, log) -> bool:
+    """Write the run summary atomically; on an OSError (a full disk) say so and return False."""
+    try:
+        write_json_atomic(path, data)
+        return True
+    except OSError as exc:
+        log(f"awoisv-hil: ERROR cannot write {path}: {exc.strerror or exc}")
+        return False
 
 
 def resolve_mode(requested: str) -> str:
@@ -273,10 +286,19 @@ class _Monitor:
         self._rclpy.try_shutdown(context=self.context)
 
 
-def _latency(stats_file: Path) -> dict:
-    if not stats_file.is_file():
+def _stats(path: Path, errors: list) -> dict:
+    """A node's stats file ({} if absent); one that cannot be read (e.g. cut off by a full disk)
+    is an error of the run, not a crash of the runner."""
+    if not path.is_file():
         return {}
-    data = json.loads(stats_file.read_text())
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        errors.append(f"{path.name}: unreadable ({exc})")
+        return {}
+
+
+def _latency(data: dict) -> dict:
     lat = np.asarray(data.get("latency_ms", []), dtype=float)
     out = {k: data[k] for k in ("cycles", "safe_stop_cycles", "send_errors") if k in data}
     if lat.size:
@@ -337,9 +359,13 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     domain = opts.domain_id if opts.domain_id is not None else 1 + os.getpid() % 100
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     run_dir = Path(opts.out).resolve() / f"{Path(opts.scenario).stem}_{opts.controller}_{stamp}_{os.getpid()}"
-    run_dir.mkdir(parents=True)
     over = run_dir / "overrides.yaml"
-    over.write_text(yaml.safe_dump(overrides(opts, mode, run_dir), sort_keys=False))
+    try:
+        run_dir.mkdir(parents=True)
+        over.write_text(yaml.safe_dump(overrides(opts, mode, run_dir), sort_keys=False))
+    except OSError as exc:
+        raise ConfigError(None, "--out", f"cannot create the run directory {run_dir}: {exc.strerror or exc}") from None
+    check_params_files([nodes_file(), mpc_file(), over])   # bad configuration fails before any node starts
     env = isolation.ros_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
@@ -358,7 +384,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     summary = run_dir / "hil_summary.json"
     progress = {"status": "running", "pid": os.getpid(), "run_dir": str(run_dir), "mode": mode, "domain_id": domain,
                 "sim_time_s": 0.0, "wall_time_s": 0.0, "deaths": [], "errors": []}
-    write_json_atomic(summary, progress)
+    _save_summary(summary, progress, log)
     bar = ScenarioProgress(opts.duration or min(scenario.nominal_duration, sim_end),
                            f"{Path(opts.scenario).stem}/{opts.controller}", opts.progress, limit_s=sim_end)
     monitor = None
@@ -416,7 +442,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                 t_progress = time.monotonic()
                 progress.update(sim_time_s=round(sim_time, 3), wall_time_s=round(elapsed, 3), deaths=deaths,
                                 errors=[f"{k}: {v}" for k, v in sorted(monitor.errors.items())])
-                write_json_atomic(summary, progress)
+                _save_summary(summary, progress, log)
             if monitor.finished:
                 break
             if plant_proc in [d["process"] for d in deaths]:
@@ -470,27 +496,37 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         finished = not failure
     elif not failure:
         failure = "the run stopped before the scenario's end"
-    plant = json.loads((run_dir / "plant_stats.json").read_text()) if (run_dir / "plant_stats.json").is_file() else {}
+    stats_errors: list = []
+    plant = _stats(run_dir / "plant_stats.json", stats_errors)
+    latency = _latency(_stats(run_dir / "can_bridge_stats.json", stats_errors))
     result = HilResult(str(run_dir), str(run_dir / "bag"), mode, domain, finished, wall,
                        plant.get("sim_time_s", sim_time), codes, deaths,
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
-                       + (["interrupted"] if stop else []),
-                       removed, sorted(shm.candidates()), plant, cpu,
-                       _latency(run_dir / "can_bridge_stats.json"), None, cpu_latency_request, tracker_scheduling,
-                       plant_scheduling, "" if finished else failure, removed_dead)
-    if opts.report and (run_dir / "bag" / "metadata.yaml").is_file():
+                       + (["interrupted"] if stop else []) + stats_errors,
+                       removed, sorted(shm.candidates()), plant, cpu, latency, None, cpu_latency_request,
+                       tracker_scheduling, plant_scheduling, "" if finished else failure, removed_dead)
+    bag = run_dir / "bag"
+    if bag.is_dir() and not (bag / "metadata.yaml").is_file():
+        result.bag_complete = False
+        result.errors.append(f"bag: unfinished (no metadata.yaml; recorder killed or disk full): the report "
+                             f"reads its intact part, `awoisv-bag-reindex {bag}` rebuilds it")
+    if opts.report and bag.is_dir():
         from ..bag.report import report
 
         try:
-            result.metrics = report(run_dir / "bag", run_dir / "report")
-        except ValueError as exc:
+            result.metrics = report(bag, run_dir / "report")
+        except (ValueError, OSError) as exc:
             result.errors.append(f"report: {exc}")
     if deaths and not result.failure:
         result.failure = "a process died: " + ", ".join(d["process"] for d in deaths)
+    elif not result.bag_complete and not result.failure:
+        result.failure = "the bag is unfinished"
     elif not result.ok and not result.failure:
         result.failure = "a process exited with an error: " + ", ".join(
             f"{n} ({c})" for n, c in sorted(codes.items()) if c != 0)
-    write_json_atomic(summary, {"status": result.status, **asdict(result)})
+    final = {"status": result.status, **asdict(result)}
+    if not _save_summary(summary, final, log):
+        log(json.dumps(final, indent=2, default=str))   # e.g. the disk is full: the summary must not be lost
     return result
 
 
