@@ -15,7 +15,6 @@ v_creep^2 / (2 a_decel) of the end.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
