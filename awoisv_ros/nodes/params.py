@@ -136,7 +136,11 @@ def declare(node, params) -> dict:
         if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
             value = list(value)
         values[p.name] = check_value(p, value, where + p.name, files)
-    unknown = sorted(n for n in getattr(node, "_parameter_overrides", {}) if not node.has_parameter(n))
+    from .faults import FAULT_PARAMS   # late: faults imports this module; every node declares them
+
+    common = {f.name for f in FAULT_PARAMS}
+    unknown = sorted(n for n in getattr(node, "_parameter_overrides", {})
+                     if not node.has_parameter(n) and n not in common)
     if unknown:
         raise ConfigError(files, where.rstrip("."), f"unknown parameter(s) {', '.join(unknown)}; declared: "
                           f"{', '.join(p.name for p in params)}")
@@ -151,6 +155,7 @@ def node_tables() -> dict:
             "plant_simulator": plant_simulator.PARAMS, "recorder": recorder.PARAMS}
 
 
+ALL_NODES = "/**"   # the params-file key that applies to every node
 _ROS_OWN = {"use_sim_time": Param("use_sim_time", False, "-", "rclpy: use /clock")}
 
 
@@ -158,6 +163,8 @@ def check_params_files(paths) -> dict:
     """Check ROS 2 params files (node: ros__parameters: {...}) against the node tables: structure,
     unknown nodes and parameters, types, ranges; later files override earlier ones. Returns
     node -> {parameter: value} merged; ConfigError naming the file and node.parameter."""
+    from .faults import FAULT_PARAMS   # late: faults imports this module
+
     tables = node_tables()
     merged: dict[str, dict] = {}
     for path in paths:
@@ -165,16 +172,22 @@ def check_params_files(paths) -> dict:
         if not isinstance(data, dict) or not data:
             raise ConfigError(path, None, "expected a mapping node_name: {ros__parameters: {...}}")
         for node, block in data.items():
-            if node not in tables:
-                raise ConfigError(path, str(node), f"unknown node; expected one of {', '.join(tables)}")
+            if node != ALL_NODES and node not in tables:
+                raise ConfigError(path, str(node), f"unknown node; expected {ALL_NODES} or one of "
+                                  f"{', '.join(tables)}")
             if not isinstance(block, dict) or set(block) != {"ros__parameters"} or \
                     not isinstance(block["ros__parameters"], dict):
                 raise ConfigError(path, node, "needs exactly one key, ros__parameters, holding a mapping")
-            table = {**_ROS_OWN, **{p.name: p for p in tables[node]}}
+            # every node declares the ROS and fault parameters; /** may set only those (it reaches all)
+            table = {**_ROS_OWN, **{p.name: p for p in FAULT_PARAMS},
+                     **({} if node == ALL_NODES else {p.name: p for p in tables[node]})}
             for key, value in block["ros__parameters"].items():
                 if key not in table:
-                    raise ConfigError(path, f"{node}.{key}", "unknown parameter (not declared by the node)")
-                merged.setdefault(node, {})[key] = check_value(table[key], value, f"{node}.{key}", path)
+                    raise ConfigError(path, f"{node}.{key}", "unknown parameter (not declared by the node"
+                                      + (" or not one every node declares)" if node == ALL_NODES else ")"))
+                value = check_value(table[key], value, f"{node}.{key}", path)
+                for target in (tables if node == ALL_NODES else (node,)):
+                    merged.setdefault(target, {})[key] = value
     _check_core_files(merged, ", ".join(map(str, paths)))
     return merged
 
