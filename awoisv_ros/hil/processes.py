@@ -184,8 +184,12 @@ def _lock_held(name: str) -> bool:
 def write_json_atomic(path: Path, data) -> None:
     """Write `data` as JSON to `path` through a temporary file and a rename (never half-written)."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=str))
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(json.dumps(data, indent=2, default=str))
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def process_start(pid: int) -> int | None:

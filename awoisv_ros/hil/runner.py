@@ -140,14 +140,16 @@ def finish_failure(values: dict, stop_s: float, end_t: float, run_time: float, s
     return ""
 
 
-def _save_summary(path: Path, data: dict, log) -> bool:
-    """Write the run summary atomically; on an OSError (a full disk) say so and return False."""
+def _save_summary(path: Path, data: dict, log, final: bool = False) -> None:
+    """Write the run summary atomically; on an OSError (a full disk) say so, and for the `final`
+    summary print it instead, so that it is not lost."""
     try:
         write_json_atomic(path, data)
-        return True
     except OSError as exc:
-        log(f"awoisv-hil: ERROR cannot write {path}: {exc.strerror or exc}")
-        return False
+        log(f"awoisv-hil: ERROR cannot write {path}: {exc.strerror or exc}"
+            + ("; the summary follows" if final else ""))
+        if final:
+            log(json.dumps(data, indent=2, default=str))
 
 
 def resolve_mode(requested: str) -> str:
@@ -524,9 +526,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     elif not result.ok and not result.failure:
         result.failure = "a process exited with an error: " + ", ".join(
             f"{n} ({c})" for n, c in sorted(codes.items()) if c != 0)
-    final = {"status": result.status, **asdict(result)}
-    if not _save_summary(summary, final, log):
-        log(json.dumps(final, indent=2, default=str))   # e.g. the disk is full: the summary must not be lost
+    _save_summary(summary, {"status": result.status, **asdict(result)}, log, final=True)
     return result
 
 
