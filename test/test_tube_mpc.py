@@ -47,7 +47,7 @@ def test_integral_windup_is_limited(vehicle, frenet_model):
     the clamp |K_i z| grows past the limit, with it it stops at the limit."""
     plant = InputOffsetModel(frenet_model, [0.0, 0.3])
     peaks = {}
-    for limit in (0.02, 1e9):
+    for limit in (0.02, 10.0):   # 10 rad (the range maximum): far above any |K_i z| here, no clamp
         cfg = MpcConfig.from_yaml(integral_limit=limit, integral_leak_time=0.0, tube_reset_factor=1e6)
         ctrl = make_controller("t-ltvmpc", vehicle, cfg)
         peak = []

@@ -153,7 +153,7 @@ def test_bridge_refuses_unencodable_commands_with_safe_stop_at_the_normal_rate(r
 
 
 def test_bridge_refuses_a_safe_deceleration_the_dbc_cannot_carry(ros):
-    with pytest.raises(ValueError, match=r"safe_deceleration = 12.0: in \(0, 10\]"):
+    with pytest.raises(ValueError, match=r"safe_deceleration: 12.0: in \(0, 10\]"):
         CanBridgeNode(context=ros.context, parameter_overrides=[
             Parameter("can_channel", value=f"test_decel_{os.getpid()}"), Parameter("safe_deceleration", value=12.0)])
 
