@@ -61,7 +61,7 @@ def test_integral_windup_is_limited(vehicle, frenet_model):
         ctrl._feedback = feedback
         run_ideal_loop(ctrl, plant, 300, 5.0, _zero, _zero, [0.0, 0.0, 0.0, 0.0, 0.0])
         peaks[limit] = max(peak)
-    assert peaks[1e9] > 0.02                     # the clamp has something to do here
+    assert peaks[10.0] > 0.02                     # the clamp has something to do here
     assert peaks[0.02] == pytest.approx(0.02, rel=1e-9)
 
 
