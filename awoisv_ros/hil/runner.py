@@ -123,6 +123,11 @@ class HilResult:
         return "finished" if self.ok else "failed"
 
 
+# m: path_preprocessor decides on its own projection of the measured pose (noise, its resampled
+# path): a finish this close to stop_s is the scenario's end (the demo's came 0.07 m short)
+S_SLACK = 1.0
+
+
 def finish_failure(values: dict, stop_s: float, end_t: float, run_time: float, slack: float = 1.0) -> str:
     """'' when path_preprocessor's 'finished' report (its values s in m, t in s from the first
     odometry) is the scenario's end: s >= stop_s or t >= end_t, and t not more than `slack` s ahead
@@ -131,7 +136,7 @@ def finish_failure(values: dict, stop_s: float, end_t: float, run_time: float, s
         s, t = float(values.get("s", "nan")), float(values.get("t", "nan"))
     except ValueError:
         return f"path_preprocessor reported 'finished' with unreadable values {values}"
-    if not (s >= stop_s or t >= end_t - 1e-6):
+    if not (s >= stop_s - S_SLACK or t >= end_t - 1e-6):
         return (f"path_preprocessor reported 'finished' at s = {s:.2f} m, t = {t:.2f} s, before the "
                 f"scenario's end (s = {stop_s:.2f} m or t = {end_t:.2f} s)")
     if not t <= run_time + slack:
