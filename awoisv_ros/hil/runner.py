@@ -314,19 +314,6 @@ def _latency(data: dict) -> dict:
     return out
 
 
-class _StopRequest:
-    """SIGINT/SIGTERM handler of the run: records the signal; the run loop stops at its next turn."""
-
-    def __init__(self):
-        self.signum = 0
-
-    def __call__(self, signum, frame) -> None:
-        self.signum = signum
-
-    def __bool__(self) -> bool:
-        return bool(self.signum)
-
-
 def plant_rt_priority(tracker: int, requested: int | None) -> int:
     """SCHED_FIFO priority of the plant's process (0: normal scheduling): `requested`, which must
     lie below the tracker's, or by default PLANT_RT_PRIORITY capped below it; 0 when the tracker
@@ -376,7 +363,9 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     env = isolation.ros_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
-    stop = _StopRequest()   # from here on a signal stops the run in order (checked at each turn)
+    from ..nodes.runtime import StopRequest   # rclpy: loaded here, not at import (--help stays fast)
+
+    stop = StopRequest()   # from here on a signal stops the run in order (checked at each turn)
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     procs = ProcessGroup(env, run_dir / "logs", opts.niceness)
     removed_dead = clean_dead_runs()
