@@ -1,6 +1,6 @@
 """The paper's qualitative findings in closed loop against the truth plant (mismatched parameters,
 magic-formula tires, load transfer, steering actuators, Table 3 measurement noise), checked over
-several noise seeds as win rates, on reduced-size runs: the first 22 s of Case 2 at 5 m/s (lead-in,
+several noise seeds as win rates, on reduced-size runs (executed by the campaign's dask executor): the first 22 s of Case 2 at 5 m/s (lead-in,
 heading ramp to 30 deg, first curvature wave), the first 40 s of Case 3 (start from standstill,
 +20 deg diagonal, first turn) and the first 14 s of Case 1 at 8 m/s against a plant with 30 % softer
 tires.
@@ -16,10 +16,9 @@ lateral error 2.2x LTVMPC's).
 """
 import numpy as np
 import pytest
+import yaml
 
-from awoisv_ros.closed_loop.runner import simulate
-from awoisv_ros.frenet import load_scenario
-from awoisv_ros.sim import PlantConfig
+from awoisv_ros.closed_loop.campaign import execute_on_dask, load_campaign
 
 CASE2_DURATION = 22.0  # s
 CASE3_DURATION = 40.0  # s
@@ -30,14 +29,32 @@ CASE1_SEEDS = (0, 1)
 WIN_SHARE = 0.75
 SOFT_TIRES = 0.7       # x the plant file's cornering-stiffness scale
 
+STUDIES = {   # label -> (scenario, speed (m/s) or None, controllers, seeds, duration (s), perturbation)
+    "case2": ("case2", None, ("cmpc", "ltvmpc", "t-ltvmpc", "ft-ltvmpc"), CASE2_SEEDS, CASE2_DURATION, {}),
+    "case3": ("case3", None, ("ltvmpc", "t-ltvmpc", "ft-ltvmpc"), CASE3_SEEDS, CASE3_DURATION, {}),
+    "case1_soft": ("case1", 8.0, ("ltvmpc", "ft-ltvmpc"), CASE1_SEEDS, CASE1_DURATION,
+                   {"cornering_stiffness": SOFT_TIRES}),
+}
 
-def _runs(scenario_name, controllers, seeds, duration, speed=None, **plant_changes):
-    scenario = load_scenario(scenario_name, speed=speed)
-    plant = PlantConfig.from_yaml()
-    plant = plant.with_changes(**{k: getattr(plant, k) * v for k, v in plant_changes.items()})
-    return {seed: {name: simulate(scenario, name, plant_config=plant.with_changes(seed=seed),
-                                  duration=duration, progress=False).metrics for name in controllers}
-            for seed in seeds}
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory):
+    """label -> {seed: {controller: metrics}}: every run of the three studies as one campaign-style
+    batch on a local dask cluster of 2 worker processes (the product's campaign executor)."""
+    runs = []
+    for label, (scenario, speed, controllers, seeds, duration, pert) in STUDIES.items():
+        spec = tmp_path_factory.mktemp("spec") / f"{label}.yaml"
+        spec.write_text(yaml.safe_dump({"campaign": {
+            "name": label, "controllers": list(controllers), "seeds": list(seeds), "duration": duration,
+            "scenarios": {label: {"scenario": scenario, "speed": speed}},
+            "perturbations": {"p": pert}}}))
+        runs += load_campaign(spec).runs()
+    out = {label: {} for label in STUDIES}
+    for record in execute_on_dask(runs, workers=2):
+        assert record["status"] == "ok", record["reason"]
+        run = record["run"]
+        out[run["scenario_label"]].setdefault(run["seed"], {})[run["controller"]] = record["metrics"]
+    return out
 
 
 def win_rate(runs, name, base, key) -> float:
@@ -46,19 +63,18 @@ def win_rate(runs, name, base, key) -> float:
 
 
 @pytest.fixture(scope="module")
-def case2():
-    return _runs("case2", ("cmpc", "ltvmpc", "t-ltvmpc", "ft-ltvmpc"), CASE2_SEEDS, CASE2_DURATION)
+def case2(studies):
+    return studies["case2"]
 
 
 @pytest.fixture(scope="module")
-def case3():
-    return _runs("case3", ("ltvmpc", "t-ltvmpc", "ft-ltvmpc"), CASE3_SEEDS, CASE3_DURATION)
+def case3(studies):
+    return studies["case3"]
 
 
 @pytest.fixture(scope="module")
-def case1_soft():
-    return _runs("case1", ("ltvmpc", "ft-ltvmpc"), CASE1_SEEDS, CASE1_DURATION, speed=8.0,
-                 cornering_stiffness_scale=SOFT_TIRES)
+def case1_soft(studies):
+    return studies["case1_soft"]
 
 
 def test_cmpc_cannot_track_the_heading_reference_on_every_seed(case2):

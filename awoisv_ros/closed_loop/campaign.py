@@ -462,6 +462,21 @@ def _client(scheduler: str | None, workers: int):
     return Client(cluster), cluster
 
 
+def execute_on_dask(runs: list[dict], scheduler: str | None = None, workers: int = 2):
+    """Execute run specs on dask (a LocalCluster of `workers` processes unless `scheduler` is the
+    address of a running one); yield each record as its run finishes (completion order)."""
+    client, cluster = _client(scheduler, workers)
+    try:
+        from dask.distributed import as_completed
+        futures = client.map(execute_run, runs, key=[f"run-{r['key']}" for r in runs], pure=False)
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def run_campaign(camp: Campaign, out: Path, scheduler: str | None = None, workers: int = 2,
                  progress: bool = True) -> tuple[dict, int]:
     """Run the campaign's unfinished runs on dask, storing each at once; then summarise.
@@ -474,20 +489,11 @@ def run_campaign(camp: Campaign, out: Path, scheduler: str | None = None, worker
     records = dict(done)
     started = time.perf_counter()
     if todo:
-        client, cluster = _client(scheduler, workers)
-        try:
-            from dask.distributed import as_completed
-            futures = client.map(execute_run, todo, key=[f"run-{r['key']}" for r in todo], pure=False)
-            with tqdm(total=len(runs), initial=len(done), desc=camp.name, unit="run", disable=not progress) as bar:
-                for future in as_completed(futures):
-                    record = future.result()
-                    store(record, runs_dir)
-                    records[record["run"]["key"]] = record
-                    bar.update(1)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        with tqdm(total=len(runs), initial=len(done), desc=camp.name, unit="run", disable=not progress) as bar:
+            for record in execute_on_dask(todo, scheduler, workers):
+                store(record, runs_dir)
+                records[record["run"]["key"]] = record
+                bar.update(1)
     ordered = [records[r["key"]] for r in runs if r["key"] in records]
     summary = summarize(camp, ordered)
     header = {"runs executed now": len(todo), "runs resumed from disk": len(done),

@@ -87,8 +87,8 @@ class FrenetModel:
         self._bind_point_buffer()
 
     def _bind_point_buffer(self) -> None:
-        """casadi evaluation buffer of linearize_point: inputs are copied into, and results read
-        from, these arrays (the buffer keeps views of them). One per model: not re-entrant."""
+        """casadi evaluation buffers of f and linearize_point: inputs are copied into, and results
+        read from, these arrays (the buffers keep views of them). One per model: not re-entrant."""
         self._point_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
         self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU))
         self._point_buffer, self._point_eval = self._jac_dense.buffer()
@@ -96,10 +96,16 @@ class FrenetModel:
             self._point_buffer.set_arg(i, memoryview(array))
         for i, array in enumerate(self._point_out):
             self._point_buffer.set_res(i, memoryview(array))
+        self._rhs_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
+        self._rhs_out = np.zeros(NX)
+        self._rhs_buffer, self._rhs_eval = self.rhs.buffer()
+        for i, array in enumerate(self._rhs_in):
+            self._rhs_buffer.set_arg(i, memoryview(array))
+        self._rhs_buffer.set_res(0, memoryview(self._rhs_out))
 
     def __getstate__(self):   # the buffer is a native object: rebuilt on unpickling / copying
         return {k: v for k, v in self.__dict__.items()
-                if k not in ("_point_in", "_point_out", "_point_buffer", "_point_eval")}
+                if not k.startswith(("_point_", "_rhs_"))}
 
     def __setstate__(self, state):
         self.__dict__.update(state)
@@ -113,7 +119,13 @@ class FrenetModel:
         return np.vstack([kappa, np.full_like(kappa, v), np.full_like(kappa, w)])
 
     def f(self, x, u, kappa, v) -> np.ndarray:
-        return np.asarray(self.rhs(x, u, self.parameters(kappa, v)[:, 0])).ravel()
+        """dx/dt (NX,) at state x, input u, curvature kappa (1/m) and speed v (m/s), as a new array."""
+        x_in, u_in, p_in = self._rhs_in
+        x_in[:] = x
+        u_in[:] = u
+        p_in[:] = (kappa, v, dynamics.handover_weight(v))
+        self._rhs_eval()
+        return self._rhs_out.copy()
 
     def linearize_point(self, x0, u0, kappa: float, v: float):
         """Continuous-time (f0 (NX,), A (NX, NX), B (NX, NU)) at one point (x0, u0), curvature kappa

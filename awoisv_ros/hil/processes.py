@@ -133,12 +133,13 @@ class ProcessGroup:
 
 
 def _mapped_shm(pid: int) -> set[str]:
+    """Names of the /dev/shm files process `pid` maps or holds open (not those already unlinked)."""
     names = set()
     try:
         with open(f"/proc/{pid}/maps") as fh:
             for line in fh:
                 i = line.find(str(SHM_DIR) + "/")
-                if i >= 0:
+                if i >= 0 and not line.rstrip().endswith("(deleted)"):
                     names.add(Path(line[i:].split()[0]).name)
     except OSError:
         pass
@@ -148,7 +149,7 @@ def _mapped_shm(pid: int) -> set[str]:
                 target = os.readlink(f"/proc/{pid}/fd/{fd}")
             except OSError:
                 continue
-            if target.startswith(str(SHM_DIR) + "/"):
+            if target.startswith(str(SHM_DIR) + "/") and not target.endswith(" (deleted)"):
                 names.add(Path(target).name)
     except OSError:
         pass

@@ -80,6 +80,18 @@ def test_shm_tracker_removes_only_unused_files_of_our_processes():
             (SHM_DIR / n).unlink(missing_ok=True)
 
 
+def test_a_mapping_of_an_unlinked_file_is_not_reported_as_a_file_in_use():
+    import mmap
+
+    from awoisv_ros.hil.processes import _mapped_shm
+    name = f"fastrtps_awoisv_test_{uuid.uuid4().hex[:12]}"
+    (SHM_DIR / name).write_bytes(b"\0" * 4096)
+    with open(SHM_DIR / name, "r+b") as fh, mmap.mmap(fh.fileno(), 4096):
+        assert name in _mapped_shm(os.getpid())
+        (SHM_DIR / name).unlink()
+        assert name not in _mapped_shm(os.getpid())   # mapped and held open, but gone from /dev/shm
+
+
 _PAIR = textwrap.dedent("""
     import sys, time, rclpy
     from std_msgs.msg import Header

@@ -142,9 +142,11 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
     context = rclpy.Context()
     rclpy.init(args=[], context=context, domain_id=95, signal_handler_options=SignalHandlerOptions.NO)
     try:
+        before = _mapped_shm(os.getpid())   # earlier tests in this process may map files already
         bystander = rclpy.create_node("bystander", context=context)
         bystander.create_publisher(String, "/x", 1)
-        live_files = {n for n in _mapped_shm(os.getpid()) if "fastrtps" in n}
+        live_files = {n for n in _mapped_shm(os.getpid()) - before if "fastrtps" in n}
+        assert live_files, "the bystander maps no Fast DDS file: nothing to protect"
         runner = Runner(tmp_path, 96, "--duration", "60")
         runner.wait_line("running (first plant state received)")
         run_dir = _run_dir(runner)
