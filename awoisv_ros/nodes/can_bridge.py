@@ -1,9 +1,11 @@
 """can_bridge: wheel-angle and speed commands -> CAN frames (msg_bridge DBC) on a python-can bus.
 
 Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd) with the
-latest speed command; a speed command older than the watchdog window, or no wheel command for
-`watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
-diagnostic) until commands return. A command the DBC cannot carry (speed beyond SpeedRef's
+latest speed command; a speed command older than the watchdog window, or no fresh wheel command
+for `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
+diagnostic), one cycle per period, until a fresh command comes. A wheel command already older
+than the window when it arrives, or stamped outside the watchdog's stamp window, is never driven on
+(counted in stale_refused): late commands do not interleave drive cycles with the SafeStopReq ones. A command the DBC cannot carry (speed beyond SpeedRef's
 range, an acceleration limit beyond AccelLimit's, angles beyond the steering limit) is replaced
 by a SafeStopReq cycle with the held angles (ERROR diagnostic), at the same rate. ECU
 heartbeats (EcuStatus) read back from the bus are reported on /diagnostics; at most
@@ -74,7 +76,9 @@ class CanBridgeNode(Node):
         self.timeout_ns = int(p["watchdog_periods"] * p["control_period"] * 1e9)
         self.sim_time = self.get_parameter("use_sim_time").value
         self.speed = None           # (stamp_ns, SpeedCommand)
-        self.last_angles: np.ndarray | None = None
+        self.last_angles: np.ndarray | None = None   # rad, of the last cycle sent
+        self.held_angles: np.ndarray | None = None   # rad, of the first command (clamped): held if none was sent
+        self.stale_refused = 0    # wheel commands not driven on: stamp refused, too old, or watchdog tripped
         self.cycles = self.safe_cycles = self.send_errors = self.refused = 0
         self.rx_frames = self.rx_ignored = self.rx_bound_hits = 0
         self._error = ""          # since the last tick: why a command was refused (ERROR)
@@ -143,6 +147,17 @@ class CanBridgeNode(Node):
             self._drop("malformed wheel_cmd", str(exc))
             return
         stamp_ns = cv.ns_from_stamp(msg.header.stamp)
+        now = self._now()
+        self.watchdog.arm(now)   # a first command that is refused still starts the watchdog
+        if self.held_angles is None:
+            self.held_angles = clamp_wheel_angles(angles, self.steer_max)[0]
+        refusal = self.watchdog.admit("wheel_cmd", stamp_ns * 1e-9, now)
+        if not refusal and now - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
+            refusal = f"wheel_cmd {now - stamp_ns * 1e-9:.3f} s old (watchdog {self.watchdog.timeout:.3f} s)"
+        if refusal:   # not driven on: while no fresh command comes the tick sends SafeStopReq per period
+            self.stale_refused += 1
+            self._drop("wheel_cmd not driven on", refusal)
+            return
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
             cmd = self.speed[1]
             sent = self._send(angles, cmd.speed, cmd.accel_limit, cmd.safe_stop)
@@ -151,7 +166,6 @@ class CanBridgeNode(Node):
             sent = self._send(angles, 0.0, self.p["safe_deceleration"], True)
         if sent and not self.sim_time:
             self.latency_ns.append((stamp_ns, time.time_ns() - stamp_ns))
-        self.watchdog.feed("wheel_cmd", stamp_ns * 1e-9)
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -179,12 +193,14 @@ class CanBridgeNode(Node):
     def _tick(self) -> None:
         self._read_bus()
         stale = self.watchdog.check(self._now())
-        if stale and self.last_angles is not None:
-            self._send(self.last_angles, 0.0, self.p["safe_deceleration"], True)
+        held = self.last_angles if self.last_angles is not None else self.held_angles
+        if stale and held is not None:
+            self._send(held, 0.0, self.p["safe_deceleration"], True)
         counts = dict(cycles=self.cycles, safe_stop_cycles=self.safe_cycles, send_errors=self.send_errors,
                       dropped=self.drops.total, stale_trips=self.watchdog.trips, ecu_frames=self.ecu_frames,
                       refused=self.refused, rx_frames=self.rx_frames, rx_ignored=self.rx_ignored,
-                      rx_bound_hits=self.rx_bound_hits)
+                      rx_bound_hits=self.rx_bound_hits, stale_refused=self.stale_refused,
+                      stamps_refused=self.watchdog.refused)
         if self.ecu is not None:
             e = self.ecu
             counts.update(ecu_state=e.state.name, ecu_fault=e.fault.name, ecu_rejected_checksum=e.rejected_checksum,

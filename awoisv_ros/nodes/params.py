@@ -2,7 +2,7 @@
 
 `Param(name, default, unit, description, check, rule, limit)`: the ROS type follows the default
 (bool, int, float, str, list of float, list of str); `limit` (config_check.Limit) is the physical
-range, declared to ROS as a FloatingPointRange/IntegerRange. Nodes declare their table with
+range (COMMON_LIMITS by name when not given), declared to ROS as a FloatingPointRange/IntegerRange. Nodes declare their table with
 `declare(node, PARAMS)`, which returns a plain dict and raises ConfigError naming the parameter
 (and the params files) for a wrong type, a value outside its range or `check`, or a parameter in
 the files that the node does not declare. `check_params_files` runs the same checks on the files
@@ -29,6 +29,42 @@ _ARRAY_TYPES = {float: ParameterType.PARAMETER_DOUBLE_ARRAY, str: ParameterType.
                 int: ParameterType.PARAMETER_INTEGER_ARRAY}
 
 
+# Physical ranges of the parameters several nodes share (or that have no better home), by name;
+# a Param without its own `limit` takes the one listed here. Values beyond these are typos or
+# nonsense on a HIL bench (a 1e6 s control period, a 1e4 m/s speed) and are refused at start.
+COMMON_LIMITS = {
+    "control_period": Limit("s", 1e-3, 1.0),
+    "diagnostics_period": Limit("s", 0.01, 60.0),
+    "watchdog_periods": Limit("periods", 1, 1000),
+    "can_bitrate": Limit("bit/s", 10_000, 1_000_000),          # classical CAN
+    "speed": Limit("m/s", 0.0, 20.0),                           # DBC SpeedRef range
+    "topic_path_speed": Limit("m/s", 0.0, 20.0, lo_open=True),
+    "accel_limit": Limit("m/s^2", 0.0, 10.0, lo_open=True),     # DBC AccelLimit range
+    "ecu_safe_deceleration": Limit("m/s^2", 0.0, 10.0, lo_open=True),
+    "ecu_timeout_periods": Limit("periods", 1, 1000),
+    "ecu_rearm_cycles": Limit("cycles", 1, 1000),
+    "send_timeout": Limit("s", 1e-4, 1.0),
+    "status_period": Limit("s", 0.01, 10.0),
+    "lockstep_timeout": Limit("s", 1e-3, 3600.0),
+    "startup_timeout": Limit("s", 0.0, 3600.0),
+    "settle_time": Limit("s", 0.0, 60.0),
+    "speed_kp": Limit("1/s", 0.0, 100.0),
+    "speed_ki": Limit("1/s^2", 0.0, 100.0),
+    "standstill_speed": Limit("m/s", 0.0, 1.0, lo_open=True),
+    "steer_rate_max": Limit("rad/s", 0.0, 10.0),
+    "path_publish_spacing": Limit("m", 0.01, 100.0),
+    "search_window": Limit("m", 0.1, 1000.0),
+    "duration": Limit("s", 0.0, 1e5),
+    "max_rx_frames": Limit("frames", 1, 100_000),
+    "max_path_poses": Limit("poses", 2, 1_000_000),
+    "match_check_period": Limit("s", 1e-3, 10.0),
+    "min_topic_subscribers": Limit("-", 0, 100),
+    "min_odom_subscribers": Limit("-", 0, 100),
+    "min_clock_subscribers": Limit("-", 0, 100),
+    "min_ground_truth_subscribers": Limit("-", 0, 100),
+}
+
+
 @dataclass(frozen=True)
 class Param:
     """A node parameter: default value (fixes the type), unit ('-' if none), description, check."""
@@ -41,6 +77,10 @@ class Param:
     rule: str = ""
     limit: Limit | None = None
     default_file: str = ""   # share-layout file the default stands for, e.g. config/vehicle_4axle.yaml
+
+    def __post_init__(self) -> None:
+        if self.limit is None and isinstance(self.default, (int, float)) and not isinstance(self.default, bool):
+            object.__setattr__(self, "limit", COMMON_LIMITS.get(self.name))
 
     def describe_default(self) -> str:
         """The default, with the file it resolves to for file parameters."""

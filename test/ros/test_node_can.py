@@ -67,9 +67,11 @@ def bridge(make_bridge):
     return make_bridge()
 
 
-def _command(ros, pubs, t_ns, angles=ANGLES, speed=(2.0, 1.0, 0.0)):
+def _command(ros, pubs, node, angles=ANGLES, speed=(2.0, 1.0, 0.0)):
+    """A speed command and then, once the bridge has it, a wheel command of the same stamp (now)."""
+    t_ns = ros.now_ns()
     pubs[qos.SPEED_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(t_ns), *speed))
-    ros.spin_for(0.05)
+    assert ros.spin_until(lambda: node.speed is not None and node.speed[0] == t_ns, 10.0)
     pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(cv.stamp_from_ns(t_ns), NAMES, angles, np.zeros(8)))
     ros.spin_for(0.05)
 
@@ -77,7 +79,7 @@ def _command(ros, pubs, t_ns, angles=ANGLES, speed=(2.0, 1.0, 0.0)):
 def test_bridge_sends_one_valid_cycle_per_wheel_command(ros, bridge):
     node, pubs, bus, _ = bridge
     ecu = SteeringEcu(4)
-    _command(ros, pubs, ros.now_ns())
+    _command(ros, pubs, node)
     frames = _drain(bus, 1.0)
     # one cycle for the command; any later cycles are the watchdog's held safe-stop cycles
     assert [f.arbitration_id for f in frames] == [0x100, 0x101, 0x102, 0x103, 0x120] * (len(frames) // 5)
@@ -94,7 +96,7 @@ def test_bridge_sends_one_valid_cycle_per_wheel_command(ros, bridge):
 
 def test_bridge_drops_nan_and_requests_safe_stop_without_fresh_speed(ros, bridge):
     node, pubs, bus, _ = bridge
-    _command(ros, pubs, ros.now_ns(), angles=np.full(8, np.nan))
+    _command(ros, pubs, node, angles=np.full(8, np.nan))
     assert node.drops.counts["malformed wheel_cmd"] == 1 and _drain(bus) == []
     # wheel command whose speed command is 1 s older (beyond the watchdog window): SafeStopReq
     now = ros.now_ns()
@@ -108,7 +110,7 @@ def test_bridge_drops_nan_and_requests_safe_stop_without_fresh_speed(ros, bridge
 
 def test_bridge_holds_angles_with_safe_stop_when_commands_stop_and_reports_the_ecu(ros, bridge, diags):
     node, pubs, bus, diag = bridge
-    _command(ros, pubs, ros.now_ns())
+    _command(ros, pubs, node)
     _drain(bus, 1.0)
     ros.spin_for(0.3)                        # no wheel_cmd for 0.3 s >> 3 periods
     frames = _drain(bus)
@@ -126,6 +128,33 @@ def test_bridge_holds_angles_with_safe_stop_when_commands_stop_and_reports_the_e
                                       for s in diags(diag, "can_bridge")), 3.0)
 
 
+def test_bridge_never_drives_on_late_wheel_commands_and_keeps_safe_stop_at_the_period(ros, bridge, diags):
+    """Issue 11 item 2: wheel commands 0.3 s late became drive cycles between SafeStopReq ones."""
+    node, pubs, bus, diag = bridge
+    _command(ros, pubs, node)
+    _drain(bus, 1.0)
+    cycles, safe, start_ns = node.cycles, node.safe_cycles, ros.now_ns()
+    for _ in range(10):
+        now = ros.now_ns()
+        pubs[qos.SPEED_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(now), 2.0, 1.0, 0.0))
+        pubs[qos.WHEEL_CMD].publish(cv.joint_state_msg(cv.stamp_from_ns(now - 3 * NS // 10), NAMES, -ANGLES,
+                                                       np.zeros(8)))
+        ros.spin_for(0.02)
+    assert ros.spin_until(lambda: node.stale_refused == 10, 5.0)
+    elapsed = (ros.now_ns() - start_ns) / NS
+    frames = _drain(bus)
+    drive = [decode_frame(f) for f in frames if f.arbitration_id == 0x120]
+    assert drive and all(d.safe_stop and d.speed_mps == 0.0 for d in drive)
+    held = SteeringEcu(4)
+    for f in frames:
+        held.feed(f, 0.0)
+    np.testing.assert_allclose(held.wheel_angles, ANGLES, atol=math.radians(0.005))   # the old angles held
+    # one SafeStopReq cycle per watchdog tick at most: no command adds cycles of its own
+    assert node.cycles - cycles == node.safe_cycles - safe <= elapsed / node.p["control_period"] + 2
+    assert ros.spin_until(lambda: any(level_of(s) == ERROR and status_values(s).get("stale_refused") == "10"
+                                      for s in diags(diag, "can_bridge")), 3.0)
+
+
 def _drive_frames(bus):
     return [decode_frame(f) for f in _drain(bus) if f.arbitration_id == 0x120]
 
@@ -138,16 +167,16 @@ def _drive_frames(bus):
 def test_bridge_refuses_unencodable_commands_with_safe_stop_at_the_normal_rate(ros, bridge, diags, speed, why):
     """Issue 11 item 6: the bridge went silent (WARN only) on commands it could not encode."""
     node, pubs, bus, diag = bridge
-    _command(ros, pubs, ros.now_ns())                       # a good cycle first: angles to hold
+    _command(ros, pubs, node)                       # a good cycle first: angles to hold
     _drain(bus, 1.0)
     for k in range(5):
         before = node.cycles
-        _command(ros, pubs, ros.now_ns(), angles=-ANGLES, speed=speed)
+        _command(ros, pubs, node, angles=-ANGLES, speed=speed)
         assert ros.spin_until(lambda: node.cycles > before, 5.0)
         drive = _drive_frames(bus)
         assert drive and all(d.safe_stop and d.speed_mps == 0.0 and d.accel_limit_mps2 == pytest.approx(2.0)
                              for d in drive)
-    assert node.refused == 5
+    assert node.refused == 5, dict(node.drops.counts)
     assert ros.spin_until(lambda: any(level_of(s) == ERROR and "refused" in s.message and why in s.message
                                       for s in diags(diag, "can_bridge")), 3.0)
 
@@ -177,7 +206,7 @@ def test_bridge_keeps_every_command_cycle_under_a_bus_flood_and_reports_it(ros, 
             for i in range(600):                       # 20 ms of a 30k frames/s flood per command period
                 flood.send(frames[i % 50 == 0])
             before = node.cycles
-            _command(ros, pubs, ros.now_ns())
+            _command(ros, pubs, node)
             assert ros.spin_until(lambda: node.cycles > before, 10.0)
         assert node.cycles - node.safe_cycles == 20    # every command cycle was sent (the rest: watchdog)
         sent = [f for f in _drain(bus) if f.arbitration_id == 0x120]
@@ -196,7 +225,7 @@ def test_bridge_secoc_frames_pass_only_the_ecu_with_its_key(ros, make_bridge, tm
     good, wrong = SteeringEcu(4, security=SecOc(load_key(key_file))), SteeringEcu(4, security=SecOc(bytes(16)))
     for k in range(3):
         before = node.cycles
-        _command(ros, pubs, ros.now_ns())
+        _command(ros, pubs, node)
         assert ros.spin_until(lambda: node.cycles > before, 5.0)
     frames = [f for f in _drain(bus) if f.arbitration_id in range(0x100, 0x104) or f.arbitration_id == 0x120]
     for f in frames:

@@ -41,6 +41,12 @@ def test_the_packaged_params_files_pass():
     ("mpc_solver", {"osqp_max_iter": 0}, "mpc_solver.osqp_max_iter", "outside"),
     ("mpc_solver", {"control_period": float("inf")}, "mpc_solver.control_period", "must be finite"),
     ("plant_simulator", {"wait_for_recorder": 1}, "plant_simulator.wait_for_recorder", "true or false"),
+    # shared physical ranges (params.COMMON_LIMITS)
+    ("wheel_angles", {"control_period": 1e6}, "wheel_angles.control_period", r"outside \[0.001, 1\] s"),
+    ("can_bridge", {"diagnostics_period": 1e-9}, "can_bridge.diagnostics_period", r"outside \[0.01, 60\] s"),
+    ("plant_simulator", {"speed": 1e4}, "plant_simulator.speed", r"outside \[0, 20\] m/s"),
+    ("plant_simulator", {"speed_kp": 1e9}, "plant_simulator.speed_kp", "outside"),
+    ("mpc_solver", {"accel_limit": 50.0}, "mpc_solver.accel_limit", r"outside \(0, 10\] m/s\^2"),
 ])
 def test_params_file_values_are_checked_before_a_run(tmp_path, node, changes, key, reason):
     path = _nodes_file(tmp_path, node, **changes)
