@@ -84,7 +84,7 @@ def test_sim_bad_arguments_exit_2_with_message(tmp_path, capsys, args, message):
 
 
 def test_cases_quick_writes_results_and_figures(tmp_path):
-    rc = cases.main(["--out", str(tmp_path), "--quick", "--duration", "0.6", "--quiet"])
+    rc = cases.main(["--out", str(tmp_path), "--quick", "--duration", "0.6", "--quiet", "--jobs", "2"])
     assert rc == 0
     with open(tmp_path / "results.csv") as fh:
         rows = {(int(r["case"]), r["run"]): r for r in csv.DictReader(fh)}

@@ -35,8 +35,10 @@ def test_finish_report_is_checked_against_the_scenario_end_and_the_runners_clock
     assert finish_failure({}, 100.0, 84.0, 5.0)
 
 
-def _bad_odometry_once(domain: int, started: threading.Event, done: list):
-    """Publish one /odom stamped 1 h after the first state of the run (in its own rclpy context)."""
+def _bad_odometry(domain: int, started: threading.Event, done: list):
+    """Publish a few /odom samples stamped 1 h ahead of the run's odometry (in its own rclpy
+    context), once the publisher has matched path_preprocessor, wheel_angles and the recorder: /odom
+    is best effort with depth 1, so one sample may be overwritten before a node takes it."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
@@ -55,28 +57,32 @@ def _bad_odometry_once(domain: int, started: threading.Event, done: list):
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         deadline = time.monotonic() + LINE_TIMEOUT
-        while len(first) < 50 and time.monotonic() < deadline:   # 1 s into the run
+        while (len(first) < 50 or pub.get_subscription_count() < 3) and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)   # 1 s into the run and matched
+        sent_at = len(first)
+        while len(done) < 5 and time.monotonic() < deadline:   # one every 5 samples of the run
             executor.spin_once(timeout_sec=0.1)
-        if first:
-            msg = first[-1]
-            stamp = cv.ns_from_stamp(msg.header.stamp) + 3600 * 10**9
-            msg.header.stamp = cv.stamp_from_ns(stamp)
-            pub.publish(msg)
-            done.append(stamp)
+            if len(first) >= sent_at + 5:
+                msg, sent_at = first[-1], len(first)
+                stamp = cv.ns_from_stamp(msg.header.stamp) + 3600 * 10**9
+                msg.header.stamp = cv.stamp_from_ns(stamp)
+                pub.publish(msg)
+                done.append(stamp)
     finally:
         rclpy.try_shutdown(context=context)
 
 
-def test_one_odometry_sample_an_hour_ahead_does_not_end_the_run(tmp_path):
-    """Used to: every later sample dropped, all nodes OK, CAN silent, 'finished' exit 0 after 5 s."""
+def test_odometry_samples_an_hour_ahead_do_not_end_the_run(tmp_path):
+    """Used to: after one such sample every later one was dropped, all nodes OK, CAN silent,
+    'finished' exit 0 after 5 s."""
     domain, started, done = 94, threading.Event(), []
-    thread = threading.Thread(target=_bad_odometry_once, args=(domain, started, done), daemon=True)
+    thread = threading.Thread(target=_bad_odometry, args=(domain, started, done), daemon=True)
     thread.start()
     assert started.wait(LINE_TIMEOUT)
     result = run_hil(HilOptions(scenario="case3", duration=4.0, out=str(tmp_path), domain_id=domain,
                                 can="inprocess", report=False, timeout=LINE_TIMEOUT), log=lambda *a: None)
     thread.join(LINE_TIMEOUT)
-    assert done, "the bad sample was not published"
+    assert len(done) == 5, "the bad samples were not published"
     assert result.ok and result.finished and result.failure == "", (result.failure, result.errors)
     assert result.sim_time_s >= 4.0 and result.plant["missed_periods"] == 0
     log = (Path(result.run_dir) / "logs" / "path_preprocessor.log").read_text()
