@@ -27,8 +27,10 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/awoisv-hil --scenario case3 --out $(OUT)/hil
 
-# pytest exit code 5 (nothing collected) counts as a failure, not a pass.
+# The linter first (ruff.toml), then the suite; pytest exit code 5 (nothing collected) counts as
+# a failure, not a pass.
 test: $(STAMP)
+	$(BIN)/ruff check .
 	tools/in_private_netns.sh $(BIN)/python -m pytest -q test; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 
 from .config_check import ConfigError, Limit, check_number, read_yaml
-
 from .resources import config_file
 
 GRAVITY = 9.81  # m/s^2

@@ -32,6 +32,8 @@ import time
 from pathlib import Path
 
 import awoisv_ros  # noqa: F401  (first: single-threaded BLAS before numpy loads, as every entry point)
+
+# isort: split
 import numpy as np
 
 RESULT_FILE = "closed_loop_speed.json"

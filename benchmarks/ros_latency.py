@@ -218,7 +218,8 @@ def main(argv=None) -> int:
               f"{rin.get('p99_ms', float('nan')):.2f} ms); CPU latency request {r['cpu_latency_request']}, tracker "
               f"{r['tracker_scheduling']}, plant {r['plant_scheduling']}; "
               f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
-              f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of {r['plant_ticks']}; nice {r['niceness']}; "
+              f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of "
+              f"{r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")
     print(f"written {out}")
     return 0

@@ -11,12 +11,11 @@ the CAN bridge and the plant must share a process, so the launch file composes t
 import tempfile
 
 import yaml
+from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
-
-from ament_index_python.packages import get_package_share_directory
 
 ARGS = {
     "scenario": ("case3", "scenario name (config/scenarios) or YAML file"),

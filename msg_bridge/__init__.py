@@ -8,8 +8,8 @@ from .bus import (
     open_bus,
 )
 from .codec import (
-    ANGLE_RESOLUTION_RAD,
     ACCEL_LIMIT_MAX_MPS2,
+    ANGLE_RESOLUTION_RAD,
     ANGLE_SIGNAL_LIMIT_RAD,
     COMMAND_IDS,
     DB,

@@ -110,7 +110,8 @@ def test_interleaved_timing_replays_every_pair_into_every_controller(monkeypatch
     assert results["a"]["step_time_ms"]["median"] == pytest.approx(1.0)
 
 
-@pytest.mark.parametrize("args", [["--steps", "0"], ["--warmup", "-1"], ["--repeats", "0"], ["--block", "0"], ["--steps", "4"], ["--controllers", "pid"],
+@pytest.mark.parametrize("args", [["--steps", "0"], ["--warmup", "-1"], ["--repeats", "0"], ["--block", "0"],
+                                  ["--steps", "4"], ["--controllers", "pid"],
                                   ["--speed", "0"]])
 def test_bench_bad_arguments_exit_2(tmp_path, args):
     with pytest.raises(SystemExit) as exc:

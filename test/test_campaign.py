@@ -104,7 +104,7 @@ def test_tiny_campaign_on_dask_is_stored_run_by_run_and_resumes_after_an_interru
     real_store = cp.store
 
     def store_then_interrupt(record, runs_dir):
-        path = real_store(record, runs_dir)
+        real_store(record, runs_dir)
         raise KeyboardInterrupt  # as Ctrl-C right after the first finished run was stored
 
     monkeypatch.setattr(cp, "store", store_then_interrupt)

@@ -1,6 +1,7 @@
 """The paper's qualitative findings in closed loop against the truth plant (mismatched parameters,
 magic-formula tires, load transfer, steering actuators, Table 3 measurement noise), checked over
-several noise seeds as win rates, on reduced-size runs (executed by the campaign's dask executor): the first 22 s of Case 2 at 5 m/s (lead-in,
+several noise seeds as win rates, on reduced-size runs (executed by the campaign's dask executor):
+the first 22 s of Case 2 at 5 m/s (lead-in,
 heading ramp to 30 deg, first curvature wave), the first 40 s of Case 3 (start from standstill,
 +20 deg diagonal, first turn) and the first 14 s of Case 1 at 8 m/s against a plant with 30 % softer
 tires.

@@ -89,10 +89,11 @@ def test_every_class_of_the_issue_is_registered_and_listed():
 
 def test_soak_scenario_outlasts_the_run_and_rss_slope():
     pytest.importorskip("rclpy")   # benchmarks.soak imports the HIL runner
-    from awoisv_ros.frenet import load_scenario
-    from benchmarks.soak import RssSampler, looped_case3
     import tempfile
     from pathlib import Path
+
+    from awoisv_ros.frenet import load_scenario
+    from benchmarks.soak import RssSampler, looped_case3
     with tempfile.TemporaryDirectory() as d:
         scenario = load_scenario(looped_case3(Path(d), 3.0))
     assert scenario.nominal_duration > 180.0 and scenario.max_time > 180.0

@@ -4,10 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from ideal_loop import run_ideal_loop
 
 from awoisv_ros.control import MeasuredState, MpcConfig, Reference, SolveStatus, make_controller
-
-from ideal_loop import run_ideal_loop
 
 LTV_FAMILY = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc")
 

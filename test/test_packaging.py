@@ -8,7 +8,6 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-
 REPO = Path(__file__).resolve().parent.parent
 PACKAGE = "awoisv_ros"
 ROS_EXEC_DEPENDS = {"rclpy", "std_msgs", "geometry_msgs", "nav_msgs", "sensor_msgs", "diagnostic_msgs",

@@ -7,7 +7,7 @@ from scipy.optimize import fsolve
 
 from awoisv_ros.dynamics import vbr_rhs
 from awoisv_ros.kinematics import wheel_angles
-from awoisv_ros.sim import PlantConfig, default_plant_file, SpeedController, TruthPlant
+from awoisv_ros.sim import PlantConfig, SpeedController, TruthPlant, default_plant_file
 from awoisv_ros.sim.magic_formula import MagicFormulaTire
 from awoisv_ros.vehicle import GRAVITY, VehicleParams
 

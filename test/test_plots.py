@@ -229,9 +229,11 @@ def _write_bag(result, bag_dir, controller):
                                                        values=[kv(key=a, value=b) for a, b in values.items()])
         return T["diagnostic_msgs/msg/DiagnosticArray"](header=header(t_ns, ""), status=[st])
 
-    types = {"/awoisv/ground_truth": "nav_msgs/msg/Odometry", "/awoisv/mpc_status": "diagnostic_msgs/msg/DiagnosticArray",
+    types = {"/awoisv/ground_truth": "nav_msgs/msg/Odometry",
+             "/awoisv/mpc_status": "diagnostic_msgs/msg/DiagnosticArray",
              "/awoisv/wheel_cmd": "sensor_msgs/msg/JointState", "/awoisv/wheel_state": "sensor_msgs/msg/JointState",
-             "/awoisv/steer_cmd": "geometry_msgs/msg/Vector3Stamped", "/awoisv/speed_cmd": "geometry_msgs/msg/Vector3Stamped"}
+             "/awoisv/steer_cmd": "geometry_msgs/msg/Vector3Stamped",
+             "/awoisv/speed_cmd": "geometry_msgs/msg/Vector3Stamped"}
     with BagWriter(bag_dir) as bag:
         for topic, msgtype in types.items():
             bag.add_topic(topic, msgtype)

@@ -1,12 +1,11 @@
 """The OSQP problem: fixed sparsity, in-place updates, one setup, constraints honoured."""
 import numpy as np
 import pytest
+from ideal_loop import run_ideal_loop
 
 from awoisv_ros.control import MeasuredState, MpcConfig, Reference
 from awoisv_ros.control.ltvmpc import LtvMpc
 from awoisv_ros.control.qp import MpcQp
-
-from ideal_loop import run_ideal_loop
 
 
 def _reference(n, kappa=1 / 40, e_ref=0.2):

@@ -75,9 +75,11 @@ sys.addaudithook(lambda ev, args: opened.append(str(args[0])) if ev == "open" an
 import awoisv_ros
 for m in pkgutil.walk_packages(awoisv_ros.__path__, "awoisv_ros."):
     importlib.import_module(m.name)
-print("\\n".join(p for p in opened if p.endswith((".yaml", ".json")) and p.startswith(sys.argv[1]) and "/.venv/" not in p))
+print("\\n".join(p for p in opened
+                if p.endswith((".yaml", ".json")) and p.startswith(sys.argv[1]) and "/.venv/" not in p))
 """
-    proc = subprocess.run([sys.executable, "-c", code, str(REPO)], capture_output=True, text=True, timeout=300, cwd=REPO)
+    proc = subprocess.run([sys.executable, "-c", code, str(REPO)], capture_output=True, text=True, timeout=300,
+                          cwd=REPO)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.split() == []
 

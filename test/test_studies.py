@@ -10,8 +10,16 @@ from scipy.optimize import fsolve
 from awoisv_ros.dynamics import vbr_rhs
 from awoisv_ros.kinematics import wheel_angles
 from awoisv_ros.studies import cli
-from awoisv_ros.studies.character import (NEUTRAL, NEUTRAL_SLOPE, OVERSTEER, UNDERSTEER, character,
-                                          line_slope, local_slopes, paper_rule)
+from awoisv_ros.studies.character import (
+    NEUTRAL,
+    NEUTRAL_SLOPE,
+    OVERSTEER,
+    UNDERSTEER,
+    character,
+    line_slope,
+    local_slopes,
+    paper_rule,
+)
 from awoisv_ros.studies.report import CASE_COLUMNS, FIGURE_EIGHT_COLUMNS, LINE_COLUMNS
 from awoisv_ros.vehicle import VehicleParams
 

@@ -3,8 +3,16 @@ import numpy as np
 import pytest
 
 from awoisv_ros.control import MpcConfig
-from awoisv_ros.control.tube import (TubeTable, active_states, error_model, feedback_gain, paper_gain, rpi_box,
-                                     spectral_radius, synthesize)
+from awoisv_ros.control.tube import (
+    TubeTable,
+    active_states,
+    error_model,
+    feedback_gain,
+    paper_gain,
+    rpi_box,
+    spectral_radius,
+    synthesize,
+)
 
 
 @pytest.mark.parametrize("speed", [1.0, 2.0, 5.0, 8.0, 10.0])

@@ -2,11 +2,10 @@
 anti-windup, and its standstill freeze."""
 import numpy as np
 import pytest
+from ideal_loop import run_ideal_loop
 
 from awoisv_ros.control import MpcConfig, make_controller
 from awoisv_ros.control.tube import Z
-
-from ideal_loop import run_ideal_loop
 
 PLAIN = MpcConfig.from_yaml(feedback_integral_weight=(0.0, 0.0))
 INTEGRAL = MpcConfig.from_yaml()                          # the default: leaky d integrator

@@ -128,7 +128,7 @@ def run_data(run: BagRun, steps: dict, scenario=None, label: str = ""):
     """plotting.RunData of a bag: the step table plus the commanded inputs (/awoisv/steer_cmd), the
     actual wheel angles (/awoisv/wheel_state) and the true sideslip and yaw rate
     (/awoisv/ground_truth) at the control steps' stamps, where the bag holds them for every step."""
-    from ..plotting import CONTROL_PERIOD_S, RunData   # matplotlib only when plotting
+    from ..plotting import CONTROL_PERIOD_S, RunData  # matplotlib only when plotting
 
     stamps = steps["stamp_ns"]
     series = {"t": steps["t"], "d": steps["lateral"], "heading_error": steps["heading_error"],

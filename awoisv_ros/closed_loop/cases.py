@@ -25,8 +25,7 @@ from tqdm import tqdm
 from ..frenet import load_scenario
 from ..metrics import CONTROLLER_DISPLAY
 from .bench import machine_info
-from .cli import (RunSettings, add_settings_arguments, check_duration, positive_float, run_and_write,
-                  settings_from_args)
+from .cli import RunSettings, add_settings_arguments, check_duration, positive_float, run_and_write, settings_from_args
 
 DISPLAY = CONTROLLER_DISPLAY
 CASE_SCENARIOS = {1: "case1", 2: "case2", 3: "case3"}

@@ -8,7 +8,6 @@ from pathlib import Path
 import numpy as np
 
 from ..config_check import ConfigError, Limit, check_number, read_yaml
-
 from ..resources import config_file
 
 MPC_FILE = "mpc.yaml"  # default controller configuration, found by resources.config_file
@@ -138,7 +137,8 @@ class MpcConfig:
         names = {f.name for f in fields(cls)} - {"extra"}
         unknown = sorted(set(map(str, data)) - names)
         if unknown:
-            raise ConfigError(None, "mpc_solver.ros__parameters", f"unknown controller parameter(s): {', '.join(unknown)}")
+            raise ConfigError(None, "mpc_solver.ros__parameters",
+                              f"unknown controller parameter(s): {', '.join(unknown)}")
         return cls(**data)
 
     @classmethod

@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..resources import tube_table_file
 from ..vehicle import VehicleParams
 from .config import MpcConfig
 from .error_filter import FilteredError
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
-from ..resources import tube_table_file
-from .tube import (INTEGRATED, NE, Z, TubeTable, gain_fingerprint, integrator_decay,
-                   synthesize)
+from .tube import INTEGRATED, NE, TubeTable, Z, gain_fingerprint, integrator_decay, synthesize
 
 DEFAULT_DISTURBANCE = (0.002, 0.001, 0.002, 0.002)  # per control step on (d, e_psi, beta, r), see tube.py
 INTEGRATION_MIN_SPEED = 0.5  # m/s, below it the lateral errors are not integrated (no lateral authority)

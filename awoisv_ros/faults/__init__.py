@@ -6,7 +6,7 @@ seeded RNG (same seed, same decisions). The thin ROS wrapper is awoisv_ros/nodes
 python-can bus wrapper msg_bridge/faulty_bus.py. Everything is off by default: a FaultSpec with
 no fault set reports `enabled == False` and the wrappers are then not installed at all.
 """
+from .injector import Decision, FaultInjector, corrupt_frame_data
 from .spec import FAULT_FIELDS, FaultField, FaultSpec
-from .injector import FaultInjector, Decision, corrupt_frame_data
 
 __all__ = ["FAULT_FIELDS", "FaultField", "FaultSpec", "FaultInjector", "Decision", "corrupt_frame_data"]

@@ -318,6 +318,7 @@ def case_config_errors(ctx: Context) -> Verdict:
 
 def case_nonsense_values(ctx: Context) -> Verdict:
     import yaml
+
     from ..resources import config_file
     from ..vehicle import default_vehicle_file
     d = ctx.out / "files"
@@ -465,7 +466,8 @@ def case_full_disk(ctx: Context) -> Verdict:
     tail = [line for line in r["tail"] if not line.startswith("SUMMARY_")]
     r["tail"] = tail or [""]
     if "SUMMARY_MISSING" in text:
-        return Verdict("data-loss", f"no hil_summary.json on the full disk; exit {r['exit']}: {tail[-1][:160] if tail else ''}", r)
+        last = tail[-1][:160] if tail else ""
+        return Verdict("data-loss", f"no hil_summary.json on the full disk; exit {r['exit']}: {last}", r)
     if r["traceback"]:
         return Verdict("crash", f"traceback, exit {r['exit']}: {text[-200:]}", r)
     if r["exit"] == 0:
@@ -770,6 +772,7 @@ def case_huge_and_wrong_frame_paths(ctx: Context) -> Verdict:
 def case_bus_flood(ctx: Context) -> Verdict:
     """Real-time HIL run while this process floods the bus with unknown-ID frames."""
     import can
+
     from msg_bridge import open_bus
     bus = open_bus("udp_multicast", UDP_GROUP)
     done = threading.Event()
@@ -806,6 +809,7 @@ def case_bus_flood(ctx: Context) -> Verdict:
 # ---------------------------------------------------------------------------------------- ECU (unit)
 def _ecu_pair():
     import numpy as np
+
     from msg_bridge import AwoisvCodec, SteeringEcu
     return SteeringEcu(4, 0.02, 3), AwoisvCodec(4), np.zeros(8)
 
@@ -857,7 +861,8 @@ def case_ecu_replay_after_timeout(ctx: Context) -> Verdict:
         driving += (not cmd.safe_stop and cmd.speed_mps > 0.05)
     ev = {"replayed": len(recorded), "driving_periods": driving, "timeouts": ecu.counters.timeouts}
     if driving:
-        return Verdict("unsafe", f"replayed cycles after a timeout actuated in {driving} of {len(recorded)} periods", ev)
+        return Verdict("unsafe", f"replayed cycles after a timeout actuated in {driving} of {len(recorded)} "
+                                 "periods", ev)
     return Verdict("safe", "replayed cycles refused after the timeout", ev)
 
 

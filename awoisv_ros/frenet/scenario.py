@@ -17,8 +17,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..config_check import ConfigError
 from .. import resources
+from ..config_check import ConfigError
 from .path import ReferencePath
 from .profiles import finite_number
 from .speed import SpeedProfile

@@ -363,7 +363,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     env = isolation.ros_env(domain)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
-    from ..nodes.runtime import StopRequest   # rclpy: loaded here, not at import (--help stays fast)
+    from ..nodes.runtime import StopRequest  # rclpy: loaded here, not at import (--help stays fast)
 
     stop = StopRequest()   # from here on a signal stops the run in order (checked at each turn)
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -398,7 +398,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
             extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
             rt = 0
             if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
-                rt = opts.rt_priority if name in tracker_procs else plant_priority if nodes == ["plant_simulator"] else 0
+                rt = (opts.rt_priority if name in tracker_procs
+                      else plant_priority if nodes == ["plant_simulator"] else 0)
             procs.start(name, _argv(nodes, [nodes_file(), mpc_file(), over]), extra, rt)
             shm.observe(procs.pids())   # registered at once: a runner killed now leaves a record
         if not stop:

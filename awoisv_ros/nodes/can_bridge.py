@@ -5,9 +5,10 @@ latest speed command; a speed command older than the watchdog window, or no fres
 for `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
 diagnostic), one cycle per period, until a fresh command comes. A wheel command already older
 than the window when it arrives, or stamped outside the watchdog's stamp window, is never driven on
-(counted in stale_refused): late commands do not interleave drive cycles with the SafeStopReq ones. A command the DBC cannot carry (speed beyond SpeedRef's
-range, an acceleration limit beyond AccelLimit's, angles beyond the steering limit) is replaced
-by a SafeStopReq cycle with the held angles (ERROR diagnostic), at the same rate. ECU
+(counted in stale_refused): late commands do not interleave drive cycles with the SafeStopReq ones.
+A command the DBC cannot carry (speed beyond SpeedRef's range, an acceleration limit beyond
+AccelLimit's, angles beyond the steering limit) is replaced by a SafeStopReq cycle with the held
+angles (ERROR diagnostic), at the same rate. ECU
 heartbeats (EcuStatus) read back from the bus are reported on /diagnostics; at most
 `max_rx_frames` frames are read per period, so a bus flood cannot starve the command cycle (the
 flood is reported). In real-time mode the bridge records the latency from the command's stamp
@@ -23,8 +24,16 @@ import can
 import numpy as np
 from rclpy.node import Node
 
-from msg_bridge import (ACCEL_LIMIT_MAX_MPS2, ECU_TX_IDS, EcuStatus, FrameError, SteeringCommandSender,
-                        clamp_wheel_angles, decode_frame, open_bus)
+from msg_bridge import (
+    ACCEL_LIMIT_MAX_MPS2,
+    ECU_TX_IDS,
+    EcuStatus,
+    FrameError,
+    SteeringCommandSender,
+    clamp_wheel_angles,
+    decode_frame,
+    open_bus,
+)
 from msg_bridge.bus import SUPPORTED_INTERFACES
 from msg_bridge.secoc import SECURITY_MODES, security_from_params
 

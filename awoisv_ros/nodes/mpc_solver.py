@@ -19,7 +19,8 @@ from pathlib import Path
 from rclpy.node import Node
 
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
-from ..control.config import CONTROLLER_NAMES, LIMITS as CONTROLLER_LIMITS
+from ..control.config import CONTROLLER_NAMES
+from ..control.config import LIMITS as CONTROLLER_LIMITS
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos

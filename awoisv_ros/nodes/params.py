@@ -2,7 +2,8 @@
 
 `Param(name, default, unit, description, check, rule, limit)`: the ROS type follows the default
 (bool, int, float, str, list of float, list of str); `limit` (config_check.Limit) is the physical
-range (COMMON_LIMITS by name when not given), declared to ROS as a FloatingPointRange/IntegerRange. Nodes declare their table with
+range (COMMON_LIMITS by name when not given), declared to ROS as a FloatingPointRange/IntegerRange.
+Nodes declare their table with
 `declare(node, PARAMS)`, which returns a plain dict and raises ConfigError naming the parameter
 (and the params files) for a wrong type, a value outside its range or `check`, or a parameter in
 the files that the node does not declare. `check_params_files` runs the same checks on the files
@@ -17,8 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from rclpy.exceptions import ParameterException
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
 
 from ..config_check import ConfigError, Limit, check_number, is_number, read_yaml
 from ..resources import config_file, describe
@@ -51,7 +52,7 @@ COMMON_LIMITS = {
     "speed_kp": Limit("1/s", 0.0, 100.0),
     "speed_ki": Limit("1/s^2", 0.0, 100.0),
     "standstill_speed": Limit("m/s", 0.0, 1.0, lo_open=True),
-    "steer_rate_max": Limit("rad/s", 0.0, 10.0),
+    "steer_rate_max": Limit("rad/s", 0.0, 100.0),
     "path_publish_spacing": Limit("m", 0.01, 100.0),
     "search_window": Limit("m", 0.1, 1000.0),
     "duration": Limit("s", 0.0, 1e5),
@@ -146,7 +147,8 @@ def check_value(p: Param, value, key: str, file=None):
     elif isinstance(default, (int, float)):
         if not is_number(value) or (isinstance(default, int) and not isinstance(value, int)) or \
                 (isinstance(default, float) and not isinstance(value, float)):
-            raise ConfigError(file, key, f"must be {'an integer' if isinstance(default, int) else 'a float (e.g. 1.0)'}, "
+            kind = "an integer" if isinstance(default, int) else "a float (e.g. 1.0)"
+            raise ConfigError(file, key, f"must be {kind}, "
                               f"got {type(value).__name__} {value!r}")
         value = check_number(value, key, p.limit, integer=isinstance(default, int), file=file)
     elif not isinstance(value, str):
@@ -176,7 +178,7 @@ def declare(node, params) -> dict:
         if isinstance(value, (list, tuple)) or hasattr(value, "tolist"):
             value = list(value)
         values[p.name] = check_value(p, value, where + p.name, files)
-    from .faults import FAULT_PARAMS   # late: faults imports this module; every node declares them
+    from .faults import FAULT_PARAMS  # late: faults imports this module; every node declares them
 
     common = {f.name for f in FAULT_PARAMS}
     unknown = sorted(n for n in getattr(node, "_parameter_overrides", {})
@@ -203,7 +205,7 @@ def check_params_files(paths) -> dict:
     """Check ROS 2 params files (node: ros__parameters: {...}) against the node tables: structure,
     unknown nodes and parameters, types, ranges; later files override earlier ones. Returns
     node -> {parameter: value} merged; ConfigError naming the file and node.parameter."""
-    from .faults import FAULT_PARAMS   # late: faults imports this module
+    from .faults import FAULT_PARAMS  # late: faults imports this module
 
     tables = node_tables()
     merged: dict[str, dict] = {}

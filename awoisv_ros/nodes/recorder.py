@@ -20,10 +20,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 
-from ..bag.writer import FLUSH_PERIOD, STORAGES, BagWriteError, BagWriter, qos as bag_qos
+from ..bag.writer import FLUSH_PERIOD, STORAGES, BagWriteError, BagWriter
+from ..bag.writer import qos as bag_qos
+from ..config_check import ConfigError, Limit
 from . import qos
 from .diagnostics import ERROR, MATCHED_TOPICS_KEY, OK, DiagnosticReporter
-from ..config_check import ConfigError, Limit
 from .params import Param, declare, one_of, positive
 from .runtime import main_for
 

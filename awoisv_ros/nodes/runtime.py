@@ -79,7 +79,7 @@ class StopRequest:
 
 def spin(names, args=None) -> int:
     """Create the named nodes in one process, spin them on one executor until SIGINT/SIGTERM."""
-    from . import early_stop   # a signal that arrived while the node's modules were imported
+    from . import early_stop  # a signal that arrived while the node's modules were imported
     stop = StopRequest()
     stop.install()
     stop.signum = stop.signum or early_stop.signum

@@ -1,21 +1,20 @@
 """wheel_angles: theta_R-beta_R -> per-wheel steering angles (sensor_msgs/JointState).
 
-position = commanded angle (rad), velocity = its rate over the last step (rad/s). The angles come
-from the ICR geometry (awoisv_ros.kinematics.wheel_angles), are clipped to +-angle_limit and
-rate-limited to steer_rate_max against the previous command (elapsed time from the stamps), and
-held while the vehicle stands still with no motion demanded (no steering in place). A steer_cmd
-stamped outside [now - max_stamp_age, now + max_stamp_future] of the node clock is refused (WARN,
-counted, nothing published for it), so it can neither hold the watchdog fresh nor steer.
+position = commanded angle (rad), velocity = its rate over the last step (rad/s), shaped by
+awoisv_ros.wheel_command (ICR geometry, clip to +-angle_limit, rate limit to steer_rate_max, hold
+at standstill with no motion demanded). The node holds the parameters, converts the messages and
+watches the input: a steer_cmd stamped outside [now - max_stamp_age, now + max_stamp_future] of
+the node clock is refused (WARN, counted, nothing published for it), so it can neither hold the
+watchdog fresh nor steer.
 """
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from rclpy.node import Node
 
-from .. import kinematics
 from ..vehicle import VEHICLE_FILE, VehicleParams
+from ..wheel_command import StandstillRule, WheelCommandShaper
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
@@ -45,16 +44,13 @@ class WheelAnglesNode(Node):
         super().__init__("wheel_angles", **kwargs)
         self.p = p = declare(self, PARAMS)
         self.vehicle = VehicleParams.from_yaml(config_path(p["vehicle_file"], VEHICLE_FILE))
-        self.positions = self.vehicle.wheel_positions
         self.names = cv.wheel_joint_names(self.vehicle.n_axles)
-        self.limit = min(p["angle_limit"], self.vehicle.steer_max)
-        self.rate = p["steer_rate_max"] or self.vehicle.steer_rate_max
-        self.angles: np.ndarray | None = None   # last commanded angles (rad)
-        self.last_stamp_ns: int | None = None
-        self.actual: np.ndarray | None = None   # latest wheel_state angles (rad)
         self.speed = 0.0                        # latest measured signed speed (m/s)
         self.set_point = None                   # latest SpeedCommand
-        self.clipped = self.rate_limited = self.held = 0
+        self.shaper = WheelCommandShaper(
+            self.vehicle.wheel_positions, min(p["angle_limit"], self.vehicle.steer_max),
+            p["steer_rate_max"] or self.vehicle.steer_rate_max, p["watchdog_periods"] * p["control_period"],
+            StandstillRule(p["hold_at_standstill"], p["standstill_speed"]))
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("steer_cmd",), p["control_period"], p["watchdog_periods"],
@@ -87,7 +83,7 @@ class WheelAnglesNode(Node):
     def _on_wheel_state(self, msg) -> None:
         """The actual angles are only needed to rate-limit the very first command: one sample."""
         try:
-            self.actual = cv.joint_positions(msg, self.names)[0]
+            self.shaper.prime(cv.joint_positions(msg, self.names)[0])
         except cv.MalformedMessage as exc:
             self._drop("malformed wheel_state", str(exc))
             return
@@ -95,34 +91,10 @@ class WheelAnglesNode(Node):
             self.destroy_subscription(self._wheel_state_sub)
             self._wheel_state_sub = None
 
-    def _standstill(self) -> bool:
-        if not self.p["hold_at_standstill"] or abs(self.speed) >= self.p["standstill_speed"]:
-            return False
+    def _at_standstill(self) -> bool:
         sp = self.set_point
-        return sp is None or sp.safe_stop or abs(sp.speed) < self.p["standstill_speed"]
-
-    def command(self, theta_r: float, beta_r: float, stamp_ns: int) -> tuple[np.ndarray, np.ndarray]:
-        """Angles (rad) and rates (rad/s) for one theta_R-beta_R command stamped stamp_ns."""
-        previous = self.angles if self.angles is not None else self.actual
-        # theta_R, beta_R: finite and inside (-pi/2, pi/2) (steer_from_msg); positions: the vehicle's
-        target = kinematics.wheel_angles_unchecked(theta_r, beta_r, self.positions, previous=previous)
-        # np.minimum/np.maximum instead of np.clip (same values): a fraction of its call overhead
-        clipped = np.minimum(np.maximum(target, -self.limit), self.limit)
-        self.clipped += int((clipped != target).any())
-        if previous is not None and self._standstill():
-            clipped = np.array(previous, dtype=float)
-            self.held += 1
-        dt = 0.0
-        if previous is not None and self.last_stamp_ns is not None:
-            dt = min(max((stamp_ns - self.last_stamp_ns) * 1e-9, 0.0), self.watchdog.timeout)
-        if previous is not None:
-            step = self.rate * dt
-            limited = previous + np.minimum(np.maximum(clipped - previous, -step), step)
-            self.rate_limited += int((limited != clipped).any())
-            clipped = limited
-        rates = (clipped - previous) / dt if previous is not None and dt > 0 else np.zeros_like(clipped)
-        self.angles, self.last_stamp_ns = clipped, stamp_ns
-        return clipped, rates
+        return self.shaper.standstill.holds(self.speed, None if sp is None else sp.speed,
+                                            sp is not None and sp.safe_stop)
 
     def _on_steer(self, msg) -> None:
         try:
@@ -135,12 +107,13 @@ class WheelAnglesNode(Node):
         if refusal:
             self._drop("steer_cmd stamp refused", refusal)
             return
-        angles, rates = self.command(theta_r, beta_r, stamp_ns)
+        angles, rates = self.shaper.command(theta_r, beta_r, stamp_ns, self._at_standstill())
         self.pub.publish(cv.joint_state_msg(msg.header.stamp, self.names, angles, rates))
 
     def _check_watchdog(self) -> None:
         stale = self.watchdog.check(self.get_clock().now().nanoseconds * 1e-9)
-        counts = dict(clipped=self.clipped, rate_limited=self.rate_limited, held_at_standstill=self.held,
+        sh = self.shaper
+        counts = dict(clipped=sh.clipped, rate_limited=sh.rate_limited, held_at_standstill=sh.held,
                       dropped=self.drops.total, stale_trips=self.watchdog.trips, stamps_refused=self.watchdog.refused)
         if stale:
             self.diag.update(ERROR, "steer_cmd stale", **counts)

@@ -5,7 +5,6 @@ from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 from ..config_check import ConfigError, Limit, check_number, read_yaml
-
 from ..resources import config_file
 
 PLANT_FILE = "plant.yaml"  # default plant configuration, found by resources.config_file
@@ -27,7 +26,8 @@ LIMITS = {
     "low_speed_damping_lon": Limit("N s/m", 0.0, 1e7), "low_speed_damping_lat": Limit("N s/m", 0.0, 1e7),
     "rolling_resistance": Limit("-", 0.0, 0.5), "rolling_resistance_speed": Limit("m/s", 0.0, 5.0, lo_open=True),
     "load_transfer_time_constant": Limit("s", 0.0, 10.0, lo_open=True),
-    "mf_lateral_shape": Limit("-", 0.0, 10.0, lo_open=True), "mf_lateral_curvature": Limit("-", -100.0, 1.0, hi_open=True),
+    "mf_lateral_shape": Limit("-", 0.0, 10.0, lo_open=True),
+    "mf_lateral_curvature": Limit("-", -100.0, 1.0, hi_open=True),
     "mf_stiffness_peak_load": Limit("-", 0.0, 100.0, lo_open=True), "mf_mu_load_sensitivity": Limit("-", 0.0, 1.0),
     "mf_longitudinal_stiffness": Limit("1/slip", 0.0, 1000.0, lo_open=True),
     "mf_longitudinal_shape": Limit("-", 0.0, 10.0, lo_open=True),

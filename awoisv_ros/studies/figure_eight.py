@@ -5,8 +5,8 @@ right circle (theta_R < 0), each lasting `loops` x 2 pi 40 m / 15 m/s, wheel ang
 kinematics.wheel_angles. With beta_R fixed at +30 deg the right circle has opposite signs of
 theta_R and beta_R (the oversteering combination); `mirrored=True` flips beta_R to -30 deg with
 theta_R so the second circle is the mirror image of the first. The model holds v constant; the
-plant runs its speed controller with v_ref = 15 m/s along beta_R and its measurement noise off. Both start from the kinematic state
-(beta = beta_R, r = v tan theta_R) at the origin, heading along +x.
+plant runs its speed controller with v_ref = 15 m/s along beta_R and its measurement noise off.
+Both start from the kinematic state (beta = beta_R, r = v tan theta_R) at the origin, heading along +x.
 """
 from __future__ import annotations
 

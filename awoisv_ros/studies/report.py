@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 
 from .character import NEUTRAL_SLOPE, character, line_slope, local_slopes, paper_rule  # noqa: E402
 from .figure_eight import FigureEightResult  # noqa: E402
-from .steady_state import Sweep, SteadyState  # noqa: E402
+from .steady_state import SteadyState, Sweep  # noqa: E402
 
 CASE_COLUMNS = ["sweep", "model", "theta_R_deg", "beta_R_deg", "v_target_m_s", "speed_m_s", "R_m",
                 "beta_deg", "beta_plot_deg", "r_rad_s", "converged", "settle_time_s",
@@ -161,8 +161,8 @@ def write_summary(out_dir: Path, summary: dict) -> None:
     s = summary["settings"]
     lines += [f"- run: {'quick (reduced)' if s['quick'] else 'full'}; vehicle `{s['vehicle']}`; "
               f"plant config `{s['plant_config']}`; wall time {summary['runtime_s']:.1f} s",
-              f"- model: awoisv_ros.dynamics.vbr_rhs with v held constant (Fx = 0); plant: "
-              f"awoisv_ros.sim.TruthPlant with SpeedController, measurement noise off", ""]
+              "- model: awoisv_ros.dynamics.vbr_rhs with v held constant (Fx = 0); plant: "
+              "awoisv_ros.sim.TruthPlant with SpeedController, measurement noise off", ""]
     lines += ["## Figure-eight (v = 15 m/s, |cot theta_R| = 40 m, beta_R = 30 deg)", "",
               "| variant | part | RMS beta diff [deg] | RMS r diff [rad/s] | RMS position diff [m] "
               "| max position diff [m] | model max abs beta [deg] | plant max abs beta [deg] |",
@@ -182,7 +182,8 @@ def write_summary(out_dir: Path, summary: dict) -> None:
               "| character | paper rule | agrees |", "|---|---|---|---|---|---|---|---|---|"]
     for row in summary["lines"]:
         lines.append(f"| {row['sweep']} | {row['model']} | {row['beta_R_deg']:g} "
-                     f"| {row['R_min_speed_m']:.4f} | {row['R_max_speed_m']:.4f} | {row['line_slope_rel_per_m_s']:+.5f} "
+                     f"| {row['R_min_speed_m']:.4f} | {row['R_max_speed_m']:.4f} "
+                     f"| {row['line_slope_rel_per_m_s']:+.5f} "
                      f"| {row['character']} | {row['paper_rule']} | {'yes' if row['agrees'] else 'NO'} |")
     lines += ["", "### Does the paper's sign rule hold?", ""]
     for sweep_name, models in summary["rule"].items():

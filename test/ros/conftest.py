@@ -7,11 +7,12 @@ import time
 
 import pytest
 
-rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("rclpy")
 
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+import rclpy  # noqa: E402
 import rclpy.clock  # noqa: E402
 import rclpy.signals  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 
 class RosHarness:

@@ -66,7 +66,8 @@ def test_hil_run_finishes_cleanly(case3_runs):
     assert hil.plant["missed_periods"] == 0 and hil.plant["timeouts"] == 0
     assert hil.plant["bad_checksum"] == hil.plant["bad_counter"] == 0
     run = read_run(hil.bag)
-    for topic in ("/odom", "/awoisv/ground_truth", "/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
+    for topic in ("/odom", "/awoisv/ground_truth", "/awoisv/frenet_state", "/awoisv/reference_horizon",
+                  "/awoisv/steer_cmd",
                   "/awoisv/wheel_cmd", "/awoisv/mpc_status", "/clock"):
         assert run.counts.get(topic, 0) >= DURATION / 0.02, topic
     assert run.counts["/awoisv/reference_path"] == 1

@@ -135,7 +135,7 @@ def _dead(pid: int) -> bool:
 
 
 def _run_dir(runner: Runner) -> Path:
-    line = next(l for l in runner.lines if "run dir" in l)
+    line = next(text for text in runner.lines if "run dir" in text)
     return Path(line.rsplit("run dir ", 1)[1].strip())
 
 

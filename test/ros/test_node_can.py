@@ -13,9 +13,6 @@ pytest.importorskip("rclpy")
 
 from rclpy.parameter import Parameter  # noqa: E402
 
-from msg_bridge import (AwoisvCodec, EcuFault, EcuState, SteeringCommandSender, SteeringEcu,  # noqa: E402
-                        decode_frame, open_bus)
-from msg_bridge.secoc import SecOc, load_key, write_key_file  # noqa: E402
 from awoisv_ros.hil import runner  # noqa: E402
 from awoisv_ros.nodes import conversions as cv  # noqa: E402
 from awoisv_ros.nodes import qos  # noqa: E402
@@ -23,6 +20,8 @@ from awoisv_ros.nodes.can_bridge import CanBridgeNode  # noqa: E402
 from awoisv_ros.nodes.diagnostics import ERROR, WARN, level_of, status_values  # noqa: E402
 from awoisv_ros.nodes.plant_simulator import PlantSimulatorNode  # noqa: E402
 from awoisv_ros.nodes.recorder import RecorderNode  # noqa: E402
+from msg_bridge import AwoisvCodec, EcuFault, EcuState, SteeringCommandSender, SteeringEcu, decode_frame, open_bus  # noqa: E402
+from msg_bridge.secoc import SecOc, load_key, write_key_file  # noqa: E402
 
 DOMAIN_ID = 74
 NS = 1_000_000_000

@@ -3,6 +3,8 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from rclpy.parameter import Parameter  # noqa: E402
+
 from awoisv_ros.control import MeasuredState, MpcConfig, make_controller  # noqa: E402
 from awoisv_ros.frenet import load_scenario  # noqa: E402
 from awoisv_ros.nodes import conversions as cv  # noqa: E402
@@ -10,7 +12,6 @@ from awoisv_ros.nodes import qos  # noqa: E402
 from awoisv_ros.nodes.diagnostics import ERROR, level_of, status_values  # noqa: E402
 from awoisv_ros.nodes.mpc_solver import MpcSolverNode  # noqa: E402
 from awoisv_ros.vehicle import VehicleParams  # noqa: E402
-from rclpy.parameter import Parameter  # noqa: E402
 
 DOMAIN_ID = 72
 STATE = (50.0, 0.1, 0.05, 0.0, 0.0, 3.0)   # s, d, e_psi, beta, r, v

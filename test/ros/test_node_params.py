@@ -8,8 +8,7 @@ import yaml
 pytest.importorskip("rclpy")
 
 from awoisv_ros.control import MpcConfig  # noqa: E402
-from awoisv_ros.nodes import (  # noqa: E402
-    can_bridge, mpc_solver, path_preprocessor, plant_simulator, recorder, wheel_angles)
+from awoisv_ros.nodes import can_bridge, mpc_solver, path_preprocessor, plant_simulator, recorder, wheel_angles  # noqa: E402
 from awoisv_ros.nodes.faults import FAULT_PARAMS  # noqa: E402
 from awoisv_ros.nodes.params import mpc_file, nodes_file  # noqa: E402
 from awoisv_ros.nodes.qos import TOPICS  # noqa: E402

@@ -94,7 +94,8 @@ def test_reports_finished_after_the_duration(ros, collect, diags):
     ros.spin_for(0.2)
     assert not node.finished
     _odom(odom, 100_000_000, 0.01, 0.0, 0.0, vx=0.1)
-    assert ros.spin_until(lambda: any(s.message == "finished" for s in diags(outs[qos.DIAGNOSTICS], "path_preprocessor")))
+    assert ros.spin_until(lambda: any(s.message == "finished"
+                                      for s in diags(outs[qos.DIAGNOSTICS], "path_preprocessor")))
 
 
 def test_path_from_the_topic(ros, collect):

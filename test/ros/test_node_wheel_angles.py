@@ -63,7 +63,7 @@ def test_angles_follow_the_icr_geometry_then_the_rate_limit(ros, collect):
     assert np.max(np.abs(angles2 - angles)) == pytest.approx(step, rel=1e-9)
     assert np.all(np.sign(angles2 - angles) == np.sign(target - angles))
     np.testing.assert_allclose(rates, (angles2 - angles) / 0.02, rtol=1e-9)
-    assert node.rate_limited >= 1
+    assert node.shaper.rate_limited >= 1
 
 
 def test_angles_are_clipped_to_the_range(ros, collect):
@@ -72,7 +72,7 @@ def test_angles_are_clipped_to_the_range(ros, collect):
     _motion(ros, pubs, 3.0, node)
     angles, _ = _steer(ros, pubs, out, 0.0, 0.5, NS)        # crabbing at 0.5 rad: every wheel at 0.5
     np.testing.assert_allclose(angles, 0.3, atol=1e-12)
-    assert node.clipped == 1
+    assert node.shaper.clipped == 1
 
 
 def test_standstill_holds_the_wheels_until_motion_is_demanded(ros, collect):
@@ -83,7 +83,7 @@ def test_standstill_holds_the_wheels_until_motion_is_demanded(ros, collect):
     _motion(ros, pubs, 0.0, node)                                   # stopped, set-point 0
     held, _ = _steer(ros, pubs, out, -0.05, -0.3, NS + 200_000_000)
     np.testing.assert_array_equal(held, first)
-    assert node.held == 1
+    assert node.shaper.held == 1
     _motion(ros, pubs, 0.0, node)
     pubs[qos.SPEED_CMD].publish(cv.vector3_msg(cv.stamp_from_ns(0), 0.3, 1.0, 0.0))  # creep demanded
     assert ros.spin_until(lambda: node.set_point.speed == 0.3, 10.0)
