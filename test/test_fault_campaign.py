@@ -72,6 +72,18 @@ def test_unit_class_end_to_end_writes_its_row(tmp_path):
     assert str(d["driving_periods"]) in row["evidence"]
 
 
+def test_spoofing_class_measures_what_the_threat_model_states():
+    """docs/can.md: plain frames let an interleaving attacker win at most the one period before
+    SECOND_SENDER latches and take over after a timeout only after rearm_cycles clean cycles;
+    SecOC without the key is never actuated."""
+    v = fc.case_spoofing(None)
+    d = v.details
+    assert d["plain_interleaved_periods"] <= 1 and d["plain_second_sender_latched"]
+    assert d["plain_after_timeout_first_cycle"] > d["rearm_cycles"]
+    assert d["secoc_interleaved_periods"] == d["secoc_after_timeout_periods"] == 0
+    assert v.outcome == "safe"
+
+
 def test_table_counts_every_outcome():
     rows = [{"name": "a", "item": 1, "level": "unit", "outcome": "safe", "evidence": "x|y"},
             {"name": "b", "item": 2, "level": "hil", "outcome": "unsafe", "evidence": "z"}]

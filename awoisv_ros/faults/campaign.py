@@ -903,12 +903,15 @@ def case_ecu_accel_limit_zero(ctx: Context) -> Verdict:
     return Verdict("safe", "stop commands decelerate whatever AccelLimit says (positive limit or refused)")
 
 
-def case_spoofing(ctx: Context) -> Verdict:
-    """A second sender interleaves its own cycles (counters in sequence after the victim's):
-    its commands must never be actuated."""
-    ecu, victim, w = _ecu_pair()
-    from msg_bridge import AwoisvCodec
-    attacker = AwoisvCodec(4)
+def _actuates(ecu, speed: float) -> bool:
+    """The ECU's command (what the plant actuates) drives at `speed` (m/s)."""
+    cmd = ecu.command()
+    return not cmd.safe_stop and abs(cmd.speed_mps - speed) < 0.01
+
+
+def _interleaved_attack(ecu, victim, attacker, w, copy_counters: bool) -> int:
+    """Victim cycles at the period with an attacker's cycle 1 ms after each (counters read off the
+    bus when copy_counters); returns the periods in which the attacker's 9 m/s was actuated."""
     t, spoofed = 0.0, 0
     for _ in range(5):
         t += PERIOD_S
@@ -916,23 +919,68 @@ def case_spoofing(ctx: Context) -> Verdict:
     for _ in range(100):
         t += PERIOD_S
         _feed(ecu, victim.encode_cycle(w, 2.0, 1.0), t)
-        attacker._counters = dict(victim._counters)   # the attacker reads the counters off the bus
+        if copy_counters:
+            attacker._counters = dict(victim._counters)
         _feed(ecu, attacker.encode_cycle(w + 0.3, 9.0, 5.0), t + 0.001)
-        spoofed += ecu.drive is not None and abs(ecu.drive.speed_mps - 9.0) < 0.01
-    after = 0
-    t += 0.2
-    ecu.poll(t)                                  # the victim stops: timeout
-    fresh = AwoisvCodec(4)
-    for _ in range(10):
+        spoofed += _actuates(ecu, 9.0)
+    return spoofed
+
+
+def _takeover_after_timeout(ecu, victim, attacker, w) -> tuple[int, int]:
+    """The victim stops (timeout), then the attacker sends a clean sequence of its own: returns
+    (periods actuated among the first 10, the attacker's cycle at which it was first actuated or 0)."""
+    t = 0.0
+    for _ in range(5):
         t += PERIOD_S
-        _feed(ecu, fresh.encode_cycle(w + 0.3, 9.0, 5.0), t)
-        cmd = ecu.command()
-        after += (not cmd.safe_stop and abs(cmd.speed_mps - 9.0) < 0.01)
-    ev = {"spoofed_periods": spoofed, "taken_over_after_timeout": after}
-    if spoofed or after:
-        return Verdict("unsafe", f"attacker's command actuated in {spoofed} of 100 interleaved periods and "
-                                 f"{after} of 10 periods after a timeout (any counter)", ev)
-    return Verdict("safe", "attacker's frames never actuated", ev)
+        _feed(ecu, victim.encode_cycle(w, 2.0, 1.0), t)
+    t += 0.2
+    ecu.poll(t)
+    actuated, first = 0, 0
+    for k in range(1, 11):
+        t += PERIOD_S
+        _feed(ecu, attacker.encode_cycle(w + 0.3, 9.0, 5.0), t)
+        if _actuates(ecu, 9.0):
+            actuated += 1
+            first = first or k
+    return actuated, first
+
+
+def case_spoofing(ctx: Context) -> Verdict:
+    """A second sender on the bus (docs/can.md, threat model). Plain frames: interleaved with ours
+    (counters read off the bus) it may win the one period before the ECU sees two senders, then
+    SECOND_SENDER must latch the safe state; after a timeout its frames must not act before
+    rearm_cycles clean cycles (plain CAN cannot authenticate: that is the documented limit).
+    SecOC frames, attacker without the key: never actuated, interleaved or after a timeout."""
+    import numpy as np
+
+    from msg_bridge import AwoisvCodec, EcuFault, SteeringEcu
+    from msg_bridge.secoc import SecOc
+    w = np.zeros(8)
+    ecu = SteeringEcu(4, 0.02, 3)
+    plain_interleaved = _interleaved_attack(ecu, AwoisvCodec(4), AwoisvCodec(4), w, copy_counters=True)
+    latched = ecu.fault is EcuFault.SECOND_SENDER
+    ecu = SteeringEcu(4, 0.02, 3)
+    plain_after, plain_first = _takeover_after_timeout(ecu, AwoisvCodec(4), AwoisvCodec(4), w)
+    key, wrong = bytes(range(16)), bytes(16)
+    ecu = SteeringEcu(4, 0.02, 3, security=SecOc(key))
+    secoc_interleaved = _interleaved_attack(ecu, AwoisvCodec(4, security=SecOc(key)),
+                                            AwoisvCodec(4, security=SecOc(wrong)), w, copy_counters=False)
+    ecu = SteeringEcu(4, 0.02, 3, security=SecOc(key))
+    secoc_after, _ = _takeover_after_timeout(ecu, AwoisvCodec(4, security=SecOc(key)),
+                                             AwoisvCodec(4, security=SecOc(wrong)), w)
+    rearm = SteeringEcu(4, 0.02, 3).rearm_cycles
+    ev = {"plain_interleaved_periods": plain_interleaved, "plain_second_sender_latched": latched,
+          "plain_after_timeout_periods": plain_after, "plain_after_timeout_first_cycle": plain_first,
+          "rearm_cycles": rearm, "secoc_interleaved_periods": secoc_interleaved,
+          "secoc_after_timeout_periods": secoc_after}
+    text = (f"plain: interleaved attacker actuated in {plain_interleaved} of 100 periods, SECOND_SENDER "
+            f"{'latched' if latched else 'NOT latched'}; after a timeout first actuated at its cycle "
+            f"{plain_first or 'never'} (re-arm needs {rearm}); SecOC without the key: {secoc_interleaved} "
+            f"interleaved, {secoc_after} after a timeout")
+    if plain_interleaved > 1 or not latched or (plain_first and plain_first <= rearm) or secoc_interleaved \
+            or secoc_after:
+        return Verdict("unsafe", text, ev)
+    return Verdict("safe", text, ev)
 
 
 # ---------------------------------------------------------------------------------------- registry
