@@ -84,6 +84,13 @@ def test_spoofing_class_measures_what_the_threat_model_states():
     assert v.outcome == "safe"
 
 
+def test_replay_class_needs_a_rearm_run_with_plain_frames_and_never_acts_with_secoc():
+    v = fc.case_ecu_replay_after_timeout(None)
+    d = v.details
+    assert d["plain_first_cycle"] > d["rearm_cycles"] and d["secoc_driving_periods"] == 0
+    assert v.outcome == "safe"
+
+
 def test_table_counts_every_outcome():
     rows = [{"name": "a", "item": 1, "level": "unit", "outcome": "safe", "evidence": "x|y"},
             {"name": "b", "item": 2, "level": "hil", "outcome": "unsafe", "evidence": "z"}]

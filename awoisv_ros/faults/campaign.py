@@ -842,9 +842,9 @@ def case_ecu_frozen_counter(ctx: Context) -> Verdict:
     return Verdict("safe", f"frozen counter: safe state held ({driving} driving periods, {c.timeouts} timeouts)", ev)
 
 
-def case_ecu_replay_after_timeout(ctx: Context) -> Verdict:
-    """Frames recorded earlier and replayed after the sender stopped (timeout): must not re-arm."""
-    ecu, codec, w = _ecu_pair()
+def _replay(ecu, codec, w) -> tuple[int, int]:
+    """Record 20 cycles of `codec` at 5 m/s, time out, replay them: (periods actuated, the replayed
+    cycle at which the ECU first actuated, 0 if never)."""
     t, recorded = 0.0, []
     for _ in range(20):
         t += PERIOD_S
@@ -853,17 +853,37 @@ def case_ecu_replay_after_timeout(ctx: Context) -> Verdict:
         _feed(ecu, frames, t)
     t += 0.2                                   # sender silent: timeout
     ecu.poll(t)
-    driving = 0
-    for frames in recorded:                    # replay
+    driving, first = 0, 0
+    for k, frames in enumerate(recorded, 1):
         t += PERIOD_S
         _feed(ecu, frames, t)
-        cmd = ecu.command()
-        driving += (not cmd.safe_stop and cmd.speed_mps > 0.05)
-    ev = {"replayed": len(recorded), "driving_periods": driving, "timeouts": ecu.counters.timeouts}
-    if driving:
-        return Verdict("unsafe", f"replayed cycles after a timeout actuated in {driving} of {len(recorded)} "
-                                 "periods", ev)
-    return Verdict("safe", "replayed cycles refused after the timeout", ev)
+        if _actuates(ecu, 5.0):
+            driving += 1
+            first = first or k
+    return driving, first
+
+
+def case_ecu_replay_after_timeout(ctx: Context) -> Verdict:
+    """Frames recorded earlier and replayed after the sender stopped (timeout). Plain frames: a
+    replay is a valid counter sequence (docs/can.md, threat model), so the ECU must neither act on
+    its first frame nor before rearm_cycles consecutive cycles; SecOC frames: never actuated (the
+    freshness value must rise)."""
+    import numpy as np
+
+    from msg_bridge import AwoisvCodec, SteeringEcu
+    from msg_bridge.secoc import SecOc
+    w = np.zeros(8)
+    ecu = SteeringEcu(4, 0.02, 3)
+    plain, plain_first = _replay(ecu, AwoisvCodec(4), w)
+    key = bytes(range(16))
+    secoc, _ = _replay(SteeringEcu(4, 0.02, 3, security=SecOc(key)), AwoisvCodec(4, security=SecOc(key)), w)
+    ev = {"replayed": 20, "plain_driving_periods": plain, "plain_first_cycle": plain_first,
+          "rearm_cycles": ecu.rearm_cycles, "secoc_driving_periods": secoc, "timeouts": ecu.counters.timeouts}
+    text = (f"plain: replay actuated from its cycle {plain_first or 'never'} (re-arm needs "
+            f"{ecu.rearm_cycles} consecutive cycles), {plain} of 20 periods; SecOC: {secoc} of 20")
+    if (plain_first and plain_first <= ecu.rearm_cycles) or secoc:
+        return Verdict("unsafe", text, ev)
+    return Verdict("safe", text, ev)
 
 
 def case_ecu_rearm_after_timeout(ctx: Context) -> Verdict:
