@@ -1,5 +1,6 @@
 """Fallback counter (issue 11 item 3): degraded steps interleaved with inaccurate or isolated good
-solves still reach the safe stop after max_fallback_steps; a run of accurate solves clears it."""
+solves still reach the safe stop after max_fallback_steps; a run of accurate solves clears the
+count before that, and nothing clears it after: the safe stop latches until reset."""
 import dataclasses
 
 import numpy as np
@@ -21,16 +22,32 @@ def test_alternating_failures_and_inaccurate_solves_exhaust_the_plan():
     assert outcomes == [True, True, True, False] and plan.exhausted
 
 
-def test_isolated_accurate_solves_do_not_clear_the_count_but_a_run_does():
+def test_isolated_accurate_solves_do_not_clear_the_count_but_a_run_does_before_the_limit():
+    plan = FallbackPlan(3)
+    plan.store(U, X)
+    for _ in range(2):
+        assert plan.next(0.02, 0.25) is not None
+        plan.store(U, X, accurate=True)      # one good solve between failures
+    for _ in range(3):
+        plan.store(U, X, accurate=True)      # a run of accurate solves: the count starts again
+    assert plan.steps == 0
+    for _ in range(3):
+        assert plan.next(0.02, 0.25) is not None
+        plan.store(U, X, accurate=True)
+    assert plan.exhausted and plan.next(0.02, 0.25) is None
+
+
+def test_the_exhausted_plan_stays_exhausted_whatever_solves_follow():
     plan = FallbackPlan(3)
     plan.store(U, X)
     for _ in range(3):
-        assert plan.next(0.02, 0.25) is not None
-        plan.store(U, X, accurate=True)      # one good solve between failures
-    assert plan.exhausted and plan.next(0.02, 0.25) is None
-    for _ in range(3):
+        plan.next(0.02, 0.25)
+    for _ in range(50):
         plan.store(U, X, accurate=True)
-    assert not plan.exhausted and plan.next(0.02, 0.25) is not None
+    assert plan.exhausted and plan.next(0.02, 0.25) is None
+    plan.clear()
+    plan.store(U, X)
+    assert not plan.exhausted
 
 
 def test_ltvmpc_with_alternating_fallback_and_inaccurate_solves_reaches_the_safe_stop():
@@ -55,6 +72,7 @@ def test_ltvmpc_with_alternating_fallback_and_inaccurate_solves_reaches_the_safe
     assert statuses[:5] == [shifted, inaccurate, shifted, inaccurate, shifted]   # 3 replayed steps
     assert statuses[5:] == [SolveStatus.SAFE_STOP] * 5      # latched: inaccurate solves do not re-arm
     ctrl.qp.solve = solve
-    after = [ctrl.step(MeasuredState(1.0, 0.3, 0.02, 0.01, 0.01, 5.0), ref) for _ in range(4)]
-    assert [c.status for c in after[:2]] == [SolveStatus.SAFE_STOP] * 2   # 3 accurate in a row needed
-    assert after[2].status is SolveStatus.SOLVED and not after[2].safe_stop
+    after = [ctrl.step(MeasuredState(1.0, 0.3, 0.02, 0.01, 0.01, 5.0), ref) for _ in range(10)]
+    assert all(c.status is SolveStatus.SAFE_STOP and "latched" in c.reason for c in after)   # good solves: still
+    ctrl.reset()
+    assert ctrl.step(MeasuredState(1.0, 0.3, 0.02, 0.01, 0.01, 5.0), ref).status is SolveStatus.SOLVED

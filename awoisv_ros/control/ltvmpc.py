@@ -56,8 +56,10 @@ def project_input(u, input_limit: float, half_width: float) -> np.ndarray:
 class FallbackPlan:
     """The last good plan, replayed shifted in time after solver failures. Degraded steps (each
     replayed step) are counted until `max_steps` consecutive accurate solves clear the count, so
-    failures interleaved with inaccurate or isolated good solves still end in a safe stop after
-    `max_steps` replayed steps; an inaccurate solve stores its plan but does not clear the count."""
+    failures interleaved with inaccurate or isolated good solves still reach the limit; an
+    inaccurate solve stores its plan but does not clear the count. Once `max_steps` degraded steps
+    are used up the plan is exhausted for good: the safe stop latches until reset (a new run or
+    a restart of the controller), so persistent solver trouble cannot alternate stop and drive."""
 
     def __init__(self, max_steps: int):
         self.max_steps = max_steps
@@ -73,22 +75,22 @@ class FallbackPlan:
     def store(self, u: np.ndarray, x: np.ndarray, accurate: bool = True) -> None:
         self.u, self.x, self.age = u.copy(), x.copy(), 0
         self.clean_run = self.clean_run + 1 if accurate else 0
-        if self.clean_run >= self.max_steps:
+        if self.clean_run >= self.max_steps and not self.exhausted:
             self.steps = 0
 
     @property
     def exhausted(self) -> bool:
-        """max_steps degraded steps used up: safe stop until max_steps accurate solves in a row."""
+        """max_steps degraded steps used up: the safe stop latches (until reset)."""
         return self.steps >= self.max_steps
 
     def exhausted_reason(self, solver_status: str) -> str:
-        return (f"solver: {solver_status}; {self.steps} degraded steps, safe stop until "
-                f"{self.max_steps} accurate solves in a row ({self.clean_run} so far)")
+        return (f"solver: {solver_status}; {self.steps} degraded steps: safe stop latched until the "
+                "controller is reset (new run or restart)")
 
     def next(self, control_period: float, mpc_period: float):
         """(input, remaining predicted states) at the elapsed time, or None when exhausted."""
         self.clean_run = 0
-        if self.u is None or self.steps >= self.max_steps:
+        if self.u is None or self.exhausted:
             return None
         self.steps += 1
         self.age += 1
