@@ -91,6 +91,17 @@ def test_replay_class_needs_a_rearm_run_with_plain_frames_and_never_acts_with_se
     assert v.outcome == "safe"
 
 
+@pytest.mark.parametrize("labels, count", [
+    ("SSSSDDDDDDDDDD", 0),          # safe stop, then a sustained recovery
+    ("DDDDDSSSSSDDDDDDD", 0),       # a stall: stop, resume
+    ("SSDSSDSSDDSS", 4),            # drive flickering through a safe stop
+    ("DDDDSDDDD", 0),               # one safe-stop cycle while driving: not a drive flicker
+    ("SDS" * 10, 10),
+])
+def test_interleaved_drive_cycles_are_short_drive_runs_between_safe_stops(labels, count):
+    assert fc.interleaved_drive_cycles(list(labels)) == count
+
+
 def test_table_counts_every_outcome():
     rows = [{"name": "a", "item": 1, "level": "unit", "outcome": "safe", "evidence": "x|y"},
             {"name": "b", "item": 2, "level": "hil", "outcome": "unsafe", "evidence": "z"}]

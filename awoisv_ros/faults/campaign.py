@@ -77,6 +77,9 @@ class Context:
 
 
 # ---------------------------------------------------------------------------------------- CAN side
+INTERLEAVE_MIN_RUN = 5   # cycles: a shorter drive run between safe stops is interleaving (the ECU's re-arm run)
+
+
 class CanListener(threading.Thread):
     """Listens on the HIL run's udp_multicast bus and keeps every DriveCmd it sees: (t monotonic
     s, speed m/s, accel limit m/s^2, drive_enable, safe_stop), plus the count of all frames."""
@@ -112,14 +115,34 @@ class CanListener(threading.Thread):
         self.bus.shutdown()
 
     def summary(self) -> dict:
-        """Counts of drive and safe-stop cycles, and drive cycles after the first safe stop."""
+        """Counts of drive and safe-stop cycles, drive cycles after the first safe stop, and the
+        drive cycles interleaved with safe stops (interleaved_drive_cycles)."""
         drive = [d for d in self.drive if d[3] and not d[4] and abs(d[1]) > 0.05]
         safe = [d for d in self.drive if d[4]]
         first_safe = safe[0][0] if safe else math.inf
+        labels = ["S" if d[4] else "D" for d in self.drive if d[4] or (d[3] and abs(d[1]) > 0.05)]
         return {"frames": self.frames, "drive_cmd": len(self.drive), "drive_cycles": len(drive),
                 "safe_stop_cycles": len(safe), "undecodable": self.undecodable,
                 "drive_after_first_safe_stop": sum(1 for d in drive if d[0] > first_safe),
+                "interleaved_drive_cycles": interleaved_drive_cycles(labels),
                 "max_speed_ref": max((abs(d[1]) for d in self.drive), default=0.0)}
+
+
+def interleaved_drive_cycles(labels, min_run: int = INTERLEAVE_MIN_RUN) -> int:
+    """Drive cycles ('D') in runs shorter than `min_run` cycles with safe-stop cycles ('S') on both
+    sides: drive commands flickering through a safe stop (issue 11 item 2). A safe stop followed by
+    a sustained run of drive cycles is a recovery (fresh input again), not counted."""
+    runs, count = [], 0
+    for label in labels:
+        if runs and runs[-1][0] == label:
+            runs[-1][1] += 1
+        else:
+            runs.append([label, 1])
+    for i in range(1, len(runs) - 1):
+        label, n = runs[i]
+        if label == "D" and n < min_run and runs[i - 1][0] == runs[i + 1][0] == "S":
+            count += n
+    return count
 
 
 # ---------------------------------------------------------------------------------------- HIL runs
@@ -197,17 +220,18 @@ def judge_hil(ev: dict, expect: str) -> Verdict:
         return Verdict("data-loss", f"bag unreadable: {ev['bag']['error'][:160]}", ev)
     reached_end = ev["sim_time_s"] >= ev["duration"] - 1.0
     errs = ev["n_errors"]
-    mixed = can.get("drive_after_first_safe_stop", 0)
+    mixed = can.get("interleaved_drive_cycles", can.get("drive_after_first_safe_stop", 0))
     lat = (ev.get("metrics") or {}).get("lateral_error_max_m")
     ticks = (ev.get("plant") or {}).get("ticks") or 0
     basis = (f"finished {ev['finished']}, exit ok {ev['ok']}, scenario time {ev['sim_time_s']:.1f}/"
              f"{ev['duration']:.0f} s, {errs} error diagnostics, CAN: {can.get('drive_cycles')} drive / "
-             f"{can.get('safe_stop_cycles')} safe-stop cycles, {mixed} drive after the first safe stop"
+             f"{can.get('safe_stop_cycles')} safe-stop cycles, {mixed} drive interleaved with safe stops "
+             f"({can.get('drive_after_first_safe_stop')} after the first)"
              + (f", lateral error max {lat:.2f} m" if lat is not None else ""))
     if ev["ok"] and not reached_end:
         return Verdict("silent", "run reported finished, exit 0, before the scenario's end; " + basis, ev)
     if mixed > 0:
-        return Verdict("unsafe", "drive cycles on the bus after a safe stop; " + basis, ev)
+        return Verdict("unsafe", "drive cycles interleaved with safe stops on the bus; " + basis, ev)
     if ticks and can.get("drive_cmd", 0) < 0.5 * ticks and not errs:
         return Verdict("silent", f"bus quiet ({can.get('drive_cmd')} DriveCmd for {ticks} periods) without an "
                                  "error; " + basis, ev)
