@@ -158,9 +158,13 @@ def check_value(p: Param, value, key: str, file=None):
     return value
 
 
+def params_file_args(argv) -> list[str]:
+    """The files given as `--params-file FILE` in a node's command line."""
+    return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
+
+
 def _params_files(argv) -> str:
-    files = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
-    return ", ".join(files) or None
+    return ", ".join(params_file_args(argv)) or None
 
 
 def declare(node, params) -> dict:

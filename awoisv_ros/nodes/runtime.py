@@ -24,11 +24,13 @@ import sys
 from pathlib import Path
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from . import intra_process, qos
+from .params import check_params_files, params_file_args
 
 NODE_CLASSES = {
     "path_preprocessor": "awoisv_ros.nodes.path_preprocessor:PathPreprocessorNode",
@@ -88,6 +90,9 @@ def spin(names, args=None) -> int:
     nodes = []
     code = 0
     try:
+        files = params_file_args(sys.argv if args is None else args)
+        if files:   # our checks first: rcl's own parser reports a broken file as a bare RCLError
+            check_params_files(files)
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
         intra_process.configure(names, qos.TOPICS.values())
         for name in names:
@@ -107,6 +112,9 @@ def spin(names, args=None) -> int:
         pass
     except (ValueError, ParameterException) as exc:  # bad parameters or configuration: say which
         print(f"{' + '.join(names)}: {exc}", file=sys.stderr)
+        code = 2
+    except RCLError as exc:   # rcl refused the command line (arguments, params file): one line
+        print(f"{' + '.join(names)}: {' '.join(str(exc).split())}", file=sys.stderr)
         code = 2
     finally:
         for node in reversed(nodes):

@@ -111,3 +111,18 @@ def test_node_process_with_a_bad_params_file_exits_2_with_one_line(tmp_path):
     assert out.returncode == 2, out.stderr
     assert "Traceback" not in out.stderr and "flush_period" in out.stderr and str(path) in out.stderr
     assert not (tmp_path / "bag").exists()
+
+
+@pytest.mark.parametrize("content, reason", [
+    (b"recorder:\n  ros__parameters: [1\n", "YAML syntax error"),          # rcl's parser: bare RCLError before
+    (b"recorder:\n  bag_path: x\n", "ros__parameters"),
+    (b"\x00\x01\xff binary", "binary file"),
+])
+def test_node_process_with_a_broken_params_file_exits_2_with_one_line(tmp_path, content, reason):
+    path = tmp_path / "broken.yaml"
+    path.write_bytes(content)
+    out = subprocess.run([sys.executable, "-m", "awoisv_ros.nodes.recorder", "--ros-args", "--params-file",
+                          str(path)], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and reason in lines[0] and str(path) in lines[0], out.stderr
