@@ -41,6 +41,7 @@ mpc_solver:
   ros__parameters:
     vehicle_file: ""                         # [-] vehicle YAML ('' = config/vehicle_4axle.yaml)
     watchdog_periods: 3                      # [periods] inputs older than this -> safe stop + ERROR
+    rearm_periods: 5                         # [periods] after a stale trip: fresh watchdog checks in a row before stepping again
     accel_limit: 1.0                         # [m/s^2] acceleration limit sent with the speed set-point
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
     max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)

@@ -5,7 +5,8 @@ arrived; the outputs carry that stamp. Publishes the theta_R-beta_R command, the
 (set-point from the reference, or a safe stop) and a per-cycle solver status on
 /awoisv/mpc_status in the pattern of Autoware's MPC solve checker. A watchdog on the node clock
 turns inputs older than `watchdog_periods` periods into a safe stop (held theta_R-beta_R,
-deceleration at `safe_deceleration`) with an ERROR diagnostic until fresh inputs return. A pair
+deceleration at `safe_deceleration`) with an ERROR diagnostic until the inputs have been fresh for
+`rearm_periods` watchdog checks in a row (flickering input cannot flicker the drive commands). A pair
 older than the watchdog window is never stepped on (its command would be a drive command from
 stale data): while inputs are stale or refused the only output is the watchdog's safe stop, one
 per control period. Inputs stamped outside [now - max_stamp_age, now + max_stamp_future] of the
@@ -18,6 +19,7 @@ from pathlib import Path
 
 from rclpy.node import Node
 
+from ..config_check import Limit
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
 from ..control.config import CONTROLLER_NAMES
 from ..control.config import LIMITS as CONTROLLER_LIMITS
@@ -75,6 +77,8 @@ NODE_PARAMS = (
     Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
           default_file="config/vehicle_4axle.yaml"),
     Param("watchdog_periods", 3, "periods", "inputs older than this -> safe stop + ERROR", positive, "> 0"),
+    Param("rearm_periods", 5, "periods", "after a stale trip: fresh watchdog checks in a row before stepping again",
+          positive, "> 0", Limit("periods", 1, 1000)),
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
     *STAMP_PARAMS,
@@ -114,6 +118,7 @@ class MpcSolverNode(Node):
         self.last_solved_ns = None
         self.last_steer = (0.0, 0.0)
         self.safe_stopping = False
+        self.fresh_checks = 0    # consecutive fresh watchdog checks since the last stale one
         self.controller_stop = ""
         self._speed_msg = self._steer_msg = None   # refilled each step (conversions.vector3_msg)
         self.steps = 0
@@ -179,7 +184,7 @@ class MpcSolverNode(Node):
         stamp_ns, stamp, state = self.frenet
         if self.horizon[0] != stamp_ns or stamp_ns == self.last_solved_ns:
             return
-        if self.safe_stopping:   # the watchdog's safe stop holds until its next fresh check
+        if self.safe_stopping:   # the watchdog's safe stop holds until its re-arm run of fresh checks
             self.stale_refused += 1
             return
         if self._now() - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
@@ -219,6 +224,12 @@ class MpcSolverNode(Node):
         message = cmd.status.value + (f": {cmd.reason}" if cmd.reason else "")
         return status_msg(f"{self.get_name()}: mpc solve checker", _LEVELS[cmd.status], message, values)
 
+    def _publish_safe_stop(self) -> None:
+        """Hold theta_R-beta_R (so the wheels hold) and decelerate to standstill."""
+        stamp = self.get_clock().now().to_msg()
+        self.speed_pub.publish(cv.vector3_msg(stamp, 0.0, self.cfg.safe_deceleration, 1.0))
+        self.steer_pub.publish(cv.vector3_msg(stamp, *self.last_steer, 0.0))
+
     def _check_watchdog(self) -> None:
         now = self._now()
         stale = self.watchdog.check(now)
@@ -226,18 +237,21 @@ class MpcSolverNode(Node):
                       dropped=self.drops.total, stale_pairs_refused=self.stale_refused,
                       stamps_refused=self.watchdog.refused, controller=self.cfg.controller)
         if stale:
-            # Safe stop: hold theta_R-beta_R (so the wheels hold) and decelerate to standstill.
-            stamp = self.get_clock().now().to_msg()
-            self.speed_pub.publish(cv.vector3_msg(stamp, 0.0, self.cfg.safe_deceleration, 1.0))
-            self.steer_pub.publish(cv.vector3_msg(stamp, *self.last_steer, 0.0))
+            self._publish_safe_stop()
             if not self.safe_stopping:
                 self.get_logger().error(f"stale input {', '.join(stale)}: safe stop")
-            self.safe_stopping = True
+            self.safe_stopping, self.fresh_checks = True, 0
             cause = f" ({self._last_drop})" if self._last_drop else ""
             self.diag.update(ERROR, f"stale input: {', '.join(stale)}{cause}; safe stop", **counts)
             self._last_drop = ""
             return
-        if self.safe_stopping:   # steps resume with the first pair after a fresh check
+        if self.safe_stopping:   # steps resume after rearm_periods fresh checks in a row
+            self.fresh_checks += 1
+            if self.fresh_checks < self.p["rearm_periods"]:
+                self._publish_safe_stop()
+                self.diag.update(ERROR, f"inputs fresh for {self.fresh_checks} of {self.p['rearm_periods']} "
+                                        "periods after a stale trip; safe stop", **counts)
+                return
             self.get_logger().info("inputs fresh again: stepping")
             self.safe_stopping = False
             self._try_step()

@@ -17,11 +17,9 @@ DOMAIN_ID = 72
 STATE = (50.0, 0.1, 0.05, 0.0, 0.0, 3.0)   # s, d, e_psi, beta, r, v
 
 
-@pytest.fixture
-def setup(ros, collect):
-    # a watchdog window of 10 periods (0.2 s): on a loaded machine a pair can reach the node more
-    # than the default 3 periods after its stamp, and the node must not step on such a pair
-    node = ros.add(MpcSolverNode(context=ros.context, parameter_overrides=[Parameter("watchdog_periods", value=10)]))
+def _setup(ros, collect, **params):
+    node = ros.add(MpcSolverNode(context=ros.context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in params.items()]))
     test = ros.node("mpc_test")
     pubs = {n: qos.publisher(test, n) for n in (qos.FRENET_STATE, qos.REFERENCE_HORIZON)}
     outs = {n: collect(test, n) for n in (qos.STEER_CMD, qos.SPEED_CMD, qos.MPC_STATUS, qos.DIAGNOSTICS)}
@@ -31,6 +29,13 @@ def setup(ros, collect):
         ros.wait_matched(p)
     path = load_scenario("case3").path
     return node, pubs, outs, path
+
+
+@pytest.fixture
+def setup(ros, collect):
+    # a watchdog window of 10 periods (0.2 s): on a loaded machine a pair can reach the node more
+    # than the default 3 periods after its stamp, and the node must not step on such a pair
+    return _setup(ros, collect, watchdog_periods=10)
 
 
 def _send(ros, pubs, path, t_ns, horizon_t_ns=None, state=STATE, dt=0.25):
@@ -126,3 +131,28 @@ def test_input_stamped_in_the_future_is_refused_and_cannot_hold_the_watchdog_fre
     # nothing fresh after it: the watchdog goes stale (the future stamp did not feed it)
     assert ros.spin_until(lambda: len(outs[qos.SPEED_CMD]) and outs[qos.SPEED_CMD].last.vector.z == 1.0, 3.0)
     assert node.watchdog.is_stale
+
+
+def test_flickering_inputs_after_a_stale_trip_give_no_drive_command_until_the_rearm_run(ros, collect):
+    """drop_odom_10pct of the fault campaign: inputs returning for a period or two between stale
+    spells made drive commands flicker through the safe stop. A burst of 2 pairs keeps the inputs
+    fresh for about 10 + 1 checks, fewer than rearm_periods = 20: no drive command."""
+    node, pubs, outs, path = _setup(ros, collect, watchdog_periods=10, rearm_periods=20)
+    _send(ros, pubs, path, ros.now_ns())
+    assert ros.spin_until(lambda: node.steps == 1, 10.0)
+    assert ros.spin_until(lambda: node.safe_stopping, 5.0)            # stale: tripped
+    first = len(outs[qos.SPEED_CMD].msgs)
+    for _ in range(3):
+        for _ in range(2):
+            _send(ros, pubs, path, ros.now_ns())
+            ros.spin_for(0.02)
+        assert ros.spin_until(lambda: node.fresh_checks == 0 and node.safe_stopping, 5.0)   # stale again
+    flicker = outs[qos.SPEED_CMD].msgs[first:]
+    assert flicker and all(m.vector.z == 1.0 for m in flicker) and node.steps == 1
+    sent = 0
+    while node.safe_stopping and sent < 500:   # sustained input: re-arms after 20 fresh checks
+        _send(ros, pubs, path, ros.now_ns())
+        ros.spin_for(0.02)
+        sent += 1
+    assert not node.safe_stopping and sent >= 5
+    assert ros.spin_until(lambda: outs[qos.SPEED_CMD].last.vector.z == 0.0, 5.0)
