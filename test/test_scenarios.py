@@ -154,3 +154,15 @@ def test_load_scenario_errors_inheritance_and_ament_prefix(tmp_path, monkeypatch
     assert sc.nominal_duration == pytest.approx(5.0)
     assert sc.initial_pose() == pytest.approx((0.0, 0.5, math.radians(10.0)))
     assert sc.finished(10.0, 0.0) and sc.finished(0.0, sc.max_time) and not sc.finished(9.9, 1.0)
+
+
+def test_stop_rule_ends_on_arc_length_time_or_duration():
+    from awoisv_ros.frenet import StopRule
+    rule = StopRule(100.0, 84.0)
+    assert not rule.finished(99.9, 83.9) and rule.finished(100.0, 0.0) and rule.finished(0.0, 84.0)
+    assert rule.within(None) == rule == rule.within(0.0)
+    assert rule.within(10.0).finished(0.0, 10.0) and not rule.within(10.0).finished(0.0, 9.99)
+    assert rule.within(1e6).max_time == 84.0      # a duration past the scenario's limit changes nothing
+    scenario = load_scenario("case3")
+    assert scenario.stop_rule() == StopRule(scenario.stop_s, scenario.max_time)
+    assert scenario.finished(scenario.stop_s, 0.0) and not scenario.finished(0.0, 0.0)

@@ -30,6 +30,25 @@ _STOP_KEYS = {"at", "time_factor"}
 
 
 @dataclass(frozen=True)
+class StopRule:
+    """End of a run: the arc length s (m) reaches stop_s, or the time since the run's first state
+    (s; the plant's t in the closed loop, since the first odometry stamp in the ROS graph) reaches
+    max_time. One rule for the offline loop and the path_preprocessor node."""
+
+    stop_s: float = math.inf
+    max_time: float = math.inf
+
+    def within(self, duration: float | None) -> "StopRule":
+        """The rule with the run also ending `duration` s after its start (None or <= 0: unchanged)."""
+        if duration is None or duration <= 0:
+            return self
+        return StopRule(self.stop_s, min(self.max_time, float(duration)))
+
+    def finished(self, s: float, t: float) -> bool:
+        return s >= self.stop_s or t >= self.max_time
+
+
+@dataclass(frozen=True)
 class InitialState:
     """Initial Frenet state: s, d in m, e_psi in rad, v in m/s."""
 
@@ -65,9 +84,13 @@ class Scenario:
         x, y = self.path.cartesian(self.initial.s, self.initial.d)
         return float(x), float(y), self.path.heading(self.initial.s) + self.initial.e_psi
 
+    def stop_rule(self, duration: float | None = None) -> StopRule:
+        """The scenario's stop rule, optionally also ending the run after `duration` s."""
+        return StopRule(self.stop_s, self.max_time).within(duration)
+
     def finished(self, s: float, t: float) -> bool:
         """Stop rule: arc length s (m) reached stop_s, or time t (s) reached max_time."""
-        return s >= self.stop_s or t >= self.max_time
+        return self.stop_rule().finished(s, t)
 
 
 def scenario_dirs() -> list[Path]:

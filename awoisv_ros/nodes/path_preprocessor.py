@@ -22,7 +22,7 @@ from nav_msgs.msg import Path
 from rclpy.node import Node
 
 from ..control.config import LIMITS as CONTROLLER_LIMITS
-from ..frenet import ReferencePath, load_scenario
+from ..frenet import ReferencePath, StopRule, load_scenario
 from ..frenet.horizon import horizon_speed
 from . import conversions as cv
 from . import qos
@@ -66,8 +66,7 @@ class PathPreprocessorNode(Node):
         super().__init__("path_preprocessor", **kwargs)
         self.p = p = declare(self, PARAMS)
         self.path: ReferencePath | None = None
-        self.stop_s = float("inf")
-        self.max_time = float("inf")
+        self.stop_rule = StopRule()
         self.s_hint: float | None = None
         self.t_first_ns: int | None = None
         self.last_stamp_ns = -1
@@ -86,7 +85,7 @@ class PathPreprocessorNode(Node):
         self.frenet_pub = qos.publisher(self, qos.FRENET_STATE)
         if p["path_source"] == "scenario":
             scenario = load_scenario(p["scenario"], speed=p["speed"] or None)
-            self.stop_s, self.max_time = scenario.stop_s, scenario.max_time
+            self.stop_rule = scenario.stop_rule(p["duration"])
             self._set_path(scenario.path)
         else:
             qos.subscription(self, qos.PATH_INPUT, self._on_path)
@@ -127,7 +126,7 @@ class PathPreprocessorNode(Node):
         except ValueError as exc:
             self._drop("bad path", str(exc))
             return
-        self.stop_s, self.max_time = path.length, float("inf")
+        self.stop_rule = StopRule(path.length).within(self.p["duration"])
         self._set_path(path)
 
     # ---- per sample ------------------------------------------------------------------------------
@@ -182,8 +181,7 @@ class PathPreprocessorNode(Node):
         self.frenet_pub.publish(self._frenet_msg)
         self.watchdog.admit("odom", stamp_ns * 1e-9, now)
         t_run = (stamp_ns - self.t_first_ns) * 1e-9
-        done = s >= self.stop_s or t_run >= self.max_time or (p["duration"] > 0 and t_run >= p["duration"])
-        if done and not self.finished:
+        if self.stop_rule.finished(s, t_run) and not self.finished:
             self.finished = True
             self.get_logger().info(f"scenario finished at s = {s:.2f} m, t = {t_run:.2f} s")
         self.diag.values.update(s=s, d=d, e_psi=e_psi, t=t_run, finished=self.finished)
