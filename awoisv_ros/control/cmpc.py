@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .layout import NU, NX
 from .ltvmpc import LtvMpc
-from .prediction_model import NU, NX
 
 MIN_MODEL_SPEED = 0.5  # m/s, the model divides by v
 

@@ -18,11 +18,11 @@ from ..vehicle import VehicleParams
 from .config import MpcConfig
 from .delay import DeadTimePredictor, shift_reference
 from .discretization import zoh
-from .prediction_model import NX, FrenetModel
+from .layout import BETA, E_PSI, NX, D, R, S
+from .prediction_model import FrenetModel
 from .qp import MpcQp, QpWeights
 from .types import Command, MeasuredState, SolveStatus, validate_inputs
 
-S, D, E_PSI, BETA, R = range(5)
 _UNIT_S = np.eye(NX)[S]   # adds the arc length s0 back to QP states (which start at s = 0)
 
 

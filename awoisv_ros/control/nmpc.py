@@ -33,11 +33,11 @@ import numpy as np
 from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
 from .config import MpcConfig
+from .layout import BETA, E_PSI, NU, NX, D, R, S
 from .ltvmpc import FallbackPlan, project_input
-from .prediction_model import NP, NU, NX, FrenetModel, frenet_rhs_expr
+from .prediction_model import NP, FrenetModel, frenet_rhs_expr
 from .types import Command, MeasuredState, SolveStatus, validate_inputs
 
-S, D, E_PSI, BETA, R = range(5)
 COLLOCATION_DEGREE = 3
 IPOPT_MAX_ITER = 100
 IPOPT_MAX_TIME = 0.5        # s, wall- and CPU-time cap of one solve

@@ -22,9 +22,9 @@ import numpy as np
 
 from .. import dynamics
 from ..vehicle import VehicleParams
+from .layout import NU, NX
 
-NX, NU, NP = 5, 2, 3
-STATE_NAMES = ("s", "d", "e_psi", "beta", "r")
+NP = 3   # parameters: curvature (1/m), speed (m/s), hand-over weight (-)
 INPUT_NAMES = ("theta_R", "beta_R")
 
 

@@ -29,9 +29,8 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from .prediction_model import NU, NX
+from .layout import BETA, E_PSI, NU, NX, D, R
 
-BETA, R_RATE, D, E_PSI = 3, 4, 1, 2
 INF = osqp.constant("OSQP_INFTY")  # OSQP's infinite bound (it clips larger values to it)
 
 
@@ -170,7 +169,7 @@ class MpcQp:
         self.r_yaw = slice(row, row + 2 * n)
         for k in range(1, n + 1):
             for sign in (1.0, -1.0):
-                t.add([row] * 2, [self.ix(k, R_RATE), self.ier0 + k - 1], [1.0, sign])
+                t.add([row] * 2, [self.ix(k, R), self.ier0 + k - 1], [1.0, sign])
                 row += 1
         bounds(2 * n)
         # terminal set (soft): d_N +- eps_f, e_N +- eps_f

@@ -23,6 +23,7 @@ from ..config_check import Limit
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
 from ..control.config import CONTROLLER_NAMES
 from ..control.config import LIMITS as CONTROLLER_LIMITS
+from ..control.layout import STATE_NAMES
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
@@ -100,7 +101,7 @@ def node_help() -> str:
 
 _LEVELS = {SolveStatus.SOLVED: OK, SolveStatus.SOLVED_INACCURATE: WARN, SolveStatus.SHIFTED_PREVIOUS: WARN,
            SolveStatus.REJECTED_INPUT: ERROR, SolveStatus.SAFE_STOP: ERROR}
-STATE_NAMES = ("s", "d", "e_psi", "beta", "r")
+
 
 
 class MpcSolverNode(Node):
