@@ -1,4 +1,5 @@
-"""Tube-error filter of FT-LTVMPC: a filterpy Kalman filter on e with the hysteresis of Eq. 51.
+"""Tube-error estimators (contracts.ErrorEstimator): the raw error of T-LTVMPC (IdentityEstimator)
+and the filter of FT-LTVMPC (FilteredError, a filterpy Kalman filter with the hysteresis of Eq. 51).
 
 Model (paper Eqs. 49-50): e+ = A_e e + g + w, y = e + v, with A_e = A + B K_e at the control
 period and g = B K_i z the known effect of the integral feedback (zero in the paper's tube),
@@ -9,6 +10,16 @@ from __future__ import annotations
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
+
+
+class IdentityEstimator:
+    """T-LTVMPC: the feedback acts on the measured tube error itself."""
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, e: np.ndarray, a_e: np.ndarray, drive=None) -> np.ndarray:
+        return e
 
 
 class FilteredError:

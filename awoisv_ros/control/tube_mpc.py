@@ -24,7 +24,8 @@ import numpy as np
 from ..resources import tube_table_file
 from ..vehicle import VehicleParams
 from .config import MpcConfig
-from .error_filter import FilteredError
+from .contracts import ErrorEstimator
+from .error_filter import FilteredError, IdentityEstimator
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
 from .tube import INTEGRATED, NE, TubeTable, Z, gain_fingerprint, integrator_decay, synthesize
@@ -50,12 +51,15 @@ def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
 
 
 class TubeLtvMpc(LtvMpc):
-    """T-LTVMPC: raw error feedback."""
+    """T-LTVMPC: feedback on the raw tube error (IdentityEstimator); FT-LTVMPC passes another
+    ErrorEstimator. The estimator is reset whenever the tube is re-centred."""
 
     name = "t-ltvmpc"
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
-                 model: FrenetModel | None = None, tube: TubeTable | None = None):
+                 model: FrenetModel | None = None, tube: TubeTable | None = None,
+                 estimator: ErrorEstimator | None = None):
+        self.estimator = estimator or IdentityEstimator()
         super().__init__(vehicle, config, model)
         self.tube = tube or load_tube_table(vehicle, self.cfg)
         self._decay = integrator_decay(self.cfg.control_period, self.cfg.integral_leak_time)
@@ -80,12 +84,6 @@ class TubeLtvMpc(LtvMpc):
         self._drive = np.zeros(5)      # effect of the integral input applied in the previous step
         self.gain = np.zeros((2, NE))
 
-    def _filter(self, e: np.ndarray) -> np.ndarray:
-        return e
-
-    def _reset_filter(self) -> None:
-        """Hook of the filtered variant."""
-
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
         h, self.gain = self.tube.at(self._speed)
         self._half_widths = h
@@ -98,14 +96,15 @@ class TubeLtvMpc(LtvMpc):
         if self.x_bar is None:
             self.x_bar = x_meas.copy()
             self.resets += 1
-            self._reset_filter()
+            self.estimator.reset()
+            self._drive = np.zeros(5)
         elif self._correction.any():
             self.x_bar += self._correction * (x_meas - self.x_bar)
         self._e = x_meas - self.x_bar
         return self.x_bar.copy()
 
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
-        self._e_fb = self._filter(self._e)
+        self._e_fb = self.estimator.update(self._e, self._a_e, self._drive)
         self._a_e = self._a_e_next
         k_i = self.gain[:, _Z_COLUMNS]
         if abs(self._speed) >= INTEGRATION_MIN_SPEED and k_i.any():
@@ -150,13 +149,5 @@ class FilteredTubeLtvMpc(TubeLtvMpc):
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
                  model: FrenetModel | None = None, tube: TubeTable | None = None):
         cfg = config or MpcConfig()
-        self.error_filter = FilteredError(cfg.kalman_process_var, cfg.kalman_measurement_var,
-                                          cfg.hysteresis)
-        super().__init__(vehicle, cfg, model, tube)
-
-    def _reset_filter(self) -> None:
-        self.error_filter.reset()
-        self._drive = np.zeros(5)
-
-    def _filter(self, e: np.ndarray) -> np.ndarray:
-        return self.error_filter.update(e, self._a_e, self._drive)
+        super().__init__(vehicle, cfg, model, tube, FilteredError(
+            cfg.kalman_process_var, cfg.kalman_measurement_var, cfg.hysteresis))

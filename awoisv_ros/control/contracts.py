@@ -1,0 +1,72 @@
+"""The contracts between the parts of the controller core (typing.Protocol, checked at run time).
+
+Frames and units follow control.layout: states x = (s, d, e_psi, beta, r) in the Frenet frame of
+the reference path (m, m, rad, rad, rad/s), inputs u = (theta_R, beta_R) in rad, curvature kappa
+in 1/m, speed v in m/s, times in s. Implementations: LtvMpc, TubeLtvMpc, FilteredTubeLtvMpc, Nmpc,
+ConventionalMpc (Controller); FrenetModel, the C-MPC single-track model (PredictionModel); MpcQp
+(QpBackend, OSQP); IdentityEstimator, FilteredError (ErrorEstimator).
+"""
+from __future__ import annotations
+
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .types import Command, MeasuredState, Reference
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """One step per control period: the measured state relative to the path and the reference
+    over the horizon in, the theta_R-beta_R command (with its per-wheel angles, a SolveStatus and,
+    for a safe stop or a refused input, the reason) out. Never raises on bad numbers: a refused
+    input is a Command with status REJECTED_INPUT and safe_stop set."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget the previous plan and input (start of a run)."""
+
+    def step(self, meas: MeasuredState, ref: Reference) -> Command:
+        ...
+
+
+@runtime_checkable
+class PredictionModel(Protocol):
+    """Continuous-time model dx/dt = f(x, u; kappa, v) and its linearisation (the controllers
+    discretise it by exact zero-order hold, discretization.zoh)."""
+
+    def f(self, x, u, kappa: float, v: float) -> np.ndarray:
+        """dx/dt (NX,)."""
+
+    def linearize(self, x0, u0, kappa, v):
+        """(f0 (n, NX), A (n, NX, NX), B (n, NX, NU)) for each stage curvature in kappa (n,)."""
+
+    def linearize_point(self, x0, u0, kappa: float, v: float):
+        """(f0 (NX,), A (NX, NX), B (NX, NU)) at one point."""
+
+
+@runtime_checkable
+class QpBackend(Protocol):
+    """The tracking QP of one controller: fixed sparsity built once, this step's numbers written
+    by `update` (keywords: see MpcQp.update), solved by `solve` into a QpSolution (status, ok,
+    iterations, solve time in s, predicted states (N+1, NX), inputs (N, NU), slack)."""
+
+    def update(self, **numbers) -> None:
+        ...
+
+    def solve(self):
+        ...
+
+
+@runtime_checkable
+class ErrorEstimator(Protocol):
+    """Tube error e = x_measured - x_nominal (NX,) in, the error the ancillary feedback acts on out.
+    `a_e` (NX, NX): the error transition of the step that just ended; `drive` (NX,): the known
+    effect of the integral input on e. Reset when the tube is re-centred."""
+
+    def reset(self) -> None:
+        ...
+
+    def update(self, e: np.ndarray, a_e: np.ndarray, drive=None) -> np.ndarray:
+        ...
