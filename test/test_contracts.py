@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from awoisv_ros.control import CONTROLLER_NAMES, MpcConfig, make_controller
-from awoisv_ros.control import layout
+from awoisv_ros.control import CONTROLLER_NAMES, MpcConfig, layout, make_controller
 from awoisv_ros.control.cmpc import ConventionalMpc
 from awoisv_ros.control.contracts import Controller, ErrorEstimator, PredictionModel, QpBackend
 from awoisv_ros.control.error_filter import FilteredError, IdentityEstimator

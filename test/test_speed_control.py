@@ -111,3 +111,13 @@ def test_bad_inputs_raise():
         controller.torques(1.0, 0.0, _state(), DT, beta_ref=math.nan)
     with pytest.raises(ValueError, match="kp"):
         SpeedController(VEHICLE, kp=-1.0)
+
+
+def test_ecu_speed_ramp_limits_the_set_point_change_and_gives_its_slope_as_feed_forward():
+    from awoisv_ros.sim.speed_control import SpeedRamp
+    ramp = SpeedRamp(1.0)
+    assert ramp.step(5.0, 2.0, 0.02) == (pytest.approx(1.04), pytest.approx(2.0))    # limited: slope
+    v, a = ramp.step(1.05, 2.0, 0.02)                                                 # within reach
+    assert v == pytest.approx(1.05) and a == 0.0
+    v, a = ramp.step(0.0, 2.0, 0.02)                                                  # safe stop: down
+    assert v == pytest.approx(1.01) and a == pytest.approx(-2.0)

@@ -24,7 +24,6 @@ torques along the direction the commanded wheel angles drive (their kinematic si
 from __future__ import annotations
 
 import json
-import math
 import threading
 import time
 from pathlib import Path
@@ -42,6 +41,7 @@ from ..dynamics import kinematic_motion
 from ..frenet import load_scenario
 from ..sim import PlantConfig, SpeedController, TruthPlant
 from ..sim.config import PLANT_FILE
+from ..sim.speed_control import SpeedRamp
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import faults, qos
@@ -271,7 +271,7 @@ class PlantSimulatorNode(Node):
         scenario = load_scenario(p["scenario"], speed=p["speed"] or None)
         x, y, psi = scenario.initial_pose()
         self.plant.reset(x=x, y=y, psi=psi, vx=scenario.initial.v)
-        self.v_set = scenario.initial.v
+        self.ramp = SpeedRamp(scenario.initial.v)
         self.names = cv.wheel_joint_names(self.vehicle.n_axles)
         self.period_ns = round(p["control_period"] * 1e9)
         cfg = self.config
@@ -366,16 +366,9 @@ class PlantSimulatorNode(Node):
     def _advance(self, meas, cmd, duration: float) -> None:
         """Integrate `duration` s with the ECU command `cmd` and the speed loop on `meas`."""
         delta = self.plant.state.delta if cmd.wheel_angles is None else cmd.wheel_angles
-        target = 0.0 if cmd.safe_stop else cmd.speed_mps
-        step = cmd.accel_limit_mps2 * duration
-        change = target - self.v_set
-        a_ff = 0.0
-        if abs(change) > step:
-            change = math.copysign(step, change)
-            a_ff = change / duration
-        self.v_set += change
+        v_set, a_ff = self.ramp.step(0.0 if cmd.safe_stop else cmd.speed_mps, cmd.accel_limit_mps2, duration)
         beta_ref = None if cmd.wheel_angles is None else kinematic_motion(delta, self.vehicle.wheel_positions)[0]
-        torques = self.speed_loop.torques(self.v_set, a_ff, meas, duration, beta_ref=beta_ref)
+        torques = self.speed_loop.torques(v_set, a_ff, meas, duration, beta_ref=beta_ref)
         self.plant.step(np.asarray(delta, dtype=float), torques, duration)
 
     def _realtime_period(self, meas, held, t_pub: float, dt: float):

@@ -17,6 +17,26 @@ from ..vehicle import GRAVITY, VehicleParams
 from .plant import PlantState
 
 
+class SpeedRamp:
+    """The ECU's speed set-point: it moves toward the commanded speed (m/s) by at most
+    accel_limit * duration per step; while the ramp limits, its slope is the feed-forward
+    acceleration (m/s^2), 0 otherwise. A safe stop ramps to 0."""
+
+    def __init__(self, v0: float = 0.0):
+        self.v_set = float(v0)
+
+    def step(self, target: float, accel_limit: float, duration: float) -> tuple[float, float]:
+        """(set-point m/s, feed-forward acceleration m/s^2) after `duration` s toward `target`."""
+        step = accel_limit * duration
+        change = target - self.v_set
+        a_ff = 0.0
+        if abs(change) > step:
+            change = math.copysign(step, change)
+            a_ff = change / duration
+        self.v_set += change
+        return self.v_set, a_ff
+
+
 class SpeedController:
     """Speed PI with standstill hold.
 
