@@ -1,4 +1,6 @@
 # ROS 2 parameters of every awoisv_ros node (load with --ros-args --params-file config/nodes.yaml).
+# Generated from the nodes' declarations by `python tools/param_tables.py --write`: edit the PARAMS
+# tables in awoisv_ros/nodes/, not this file (the test suite checks that the two agree).
 # The controller parameters of mpc_solver are in config/mpc.yaml (shared with the ROS-free core).
 # Units in brackets; every parameter is declared with this type and default in the node's PARAMS table.
 # Fault injection (every node; all off): awoisv_ros/faults, docs/ros.md "Fault injection". Set these
@@ -13,7 +15,7 @@
     fault_jitter: 0.0                        # [s] extra delay drawn uniformly from [0, fault_jitter]
     fault_stall_period: 0.0                  # [s] every this long the publisher stalls (0 = never)
     fault_stall_duration: 0.0                # [s] length of a stall: nothing is published meanwhile
-    fault_stamp_offset: 0.0                  # [s] added to header.stamp of the faulted messages (> 0: future, < 0: past)
+    fault_stamp_offset: 0.0                  # [s] added to header.stamp of the faulted messages (> 0: from the future, < 0: from the past)
     fault_stamp_offset_count: 0              # [messages] messages per topic that get the stamp offset (0 = every message)
     can_fault_loss_rate: 0.0                 # [-] probability that a CAN frame this node sends is lost
     can_fault_corrupt_rate: 0.0              # [-] probability that a CAN frame this node sends has one payload bit flipped
@@ -27,8 +29,7 @@ path_preprocessor:
     mpc_period: 0.25                         # [s] spacing of the MPC stages; must equal mpc_solver.mpc_period
     control_period: 0.02                     # [s] odometry period (time base of the watchdog)
     watchdog_periods: 3                      # [periods] odometry older than this -> ERROR diagnostic
-    # [s] report 'finished' after this time from the first odometry (0: the scenario's stop rule only)
-    duration: 0.0
+    duration: 0.0                            # [s] report 'finished' after this time from the first odometry (0: the scenario's stop rule only)
     frame_id: odom                           # [-] frame of /odom and of /awoisv/reference_path
     path_publish_spacing: 0.5                # [m] pose spacing of /awoisv/reference_path
     search_window: 5.0                       # [m] half-width of the projection search around the previous s
@@ -66,7 +67,7 @@ can_bridge:
     can_bitrate: 500000                      # [bit/s] nominal bit rate
     control_period: 0.02                     # [s] command period (watchdog time base)
     watchdog_periods: 3                      # [periods] commands older than this -> SafeStopReq + ERROR
-    safe_deceleration: 2.0                   # [m/s^2] AccelLimit sent with a bridge-initiated safe stop, in (0, 10] (DBC AccelLimit range)
+    safe_deceleration: 2.0                   # [m/s^2] AccelLimit sent with a bridge-initiated safe stop
     can_security: none                       # [-] command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)
     can_key_file: ""                         # [-] AES-128 key file (32 hex digits) for can_security secoc
     max_rx_frames: 64                        # [frames] bus frames read per period at most (a flood beyond is reported)
@@ -91,17 +92,19 @@ plant_simulator:
     can_security: none                       # [-] command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)
     can_key_file: ""                         # [-] AES-128 key file (32 hex digits) for can_security secoc
     status_period: 0.1                       # [s] EcuStatus heartbeat period on the bus
-    # [s (wall)] sim mode: wait this long for a period's command, then count the period as dropped
-    lockstep_timeout: 0.5
+    lockstep_timeout: 0.5                    # [s (wall)] sim mode: wait this long for a period's command, then count the period as dropped
     startup_timeout: 30.0                    # [s (wall)] wait at most this long for wait_for_topics (0: start at once)
     # [-] topics that need a publisher and subscribers before the run starts
-    wait_for_topics: [/awoisv/frenet_state, /awoisv/reference_horizon, /awoisv/steer_cmd,
-                      /awoisv/speed_cmd, /awoisv/wheel_cmd]
-    min_topic_subscribers: 1                 # [-] DDS subscribers each wait_for_topics topic needs before the run starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)
-    wait_for_recorder: false                 # [-] also wait until the recorder reports (/diagnostics, matched_topics) a matched publisher of each wait_for_topics topic (the HIL runner: true)
+    wait_for_topics: [/awoisv/frenet_state, /awoisv/reference_horizon, /awoisv/steer_cmd, /awoisv/speed_cmd,
+                      /awoisv/wheel_cmd]
+    # [-] DDS subscribers each wait_for_topics topic needs before the run starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)
+    min_topic_subscribers: 1
+    # [-] also wait until the recorder reports (/diagnostics, matched_topics) that it has matched a publisher of each wait_for_topics topic (the HIL runner: true, so the bag holds them from the first period)
+    wait_for_recorder: false
     min_odom_subscribers: 1                  # [-] subscribers /odom needs before the run starts
     min_clock_subscribers: 0                 # [-] sim mode: subscribers /clock needs before the run starts (the sim-time nodes)
-    min_ground_truth_subscribers: 0          # [-] subscribers /awoisv/ground_truth needs before the run starts (the recorder, so the bag holds the truth from the first period)
+    # [-] subscribers /awoisv/ground_truth needs before the run starts (the recorder, so the bag holds the truth from the first period)
+    min_ground_truth_subscribers: 0
     settle_time: 0.5                         # [s (wall)] extra wait after the graph is complete (endpoint matching)
     publish_ground_truth: true               # [-] also publish the noise-free state on /awoisv/ground_truth
     frame_id: odom                           # [-] frame of /odom
@@ -113,7 +116,7 @@ plant_simulator:
 recorder:
   ros__parameters:
     bag_path: ""                             # [-] new bag directory ('' = ./awoisv_<date>_<time>)
-    # [-] topics to record (must be in the project topic table, awoisv_ros/nodes/qos.py)
+    # [-] topics to record (must be in the project topic table)
     topics: [/odom, /awoisv/ground_truth, /awoisv/wheel_state, /clock, /awoisv/reference_path, /awoisv/frenet_state,
              /awoisv/reference_horizon, /awoisv/steer_cmd, /awoisv/speed_cmd, /awoisv/mpc_status,
              /awoisv/wheel_cmd, /awoisv/path_input, /diagnostics]
@@ -122,4 +125,5 @@ recorder:
     storage: mcap                            # [-] rosbag2 storage: mcap | sqlite3
     diagnostics_period: 1.0                  # [s] period of the /diagnostics status
     match_check_period: 0.1                  # [s] period of the check which topics have matched a publisher (a change is reported on /diagnostics at once)
-    flush_period: 0.5                        # [s] MCAP: messages are handed to the kernel at least this often (bag time and steady time); a killed recorder loses at most this much
+    # [s] MCAP: messages are handed to the kernel at least this often (bag time and steady time); a killed recorder loses at most this much
+    flush_period: 0.5
