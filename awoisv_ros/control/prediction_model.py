@@ -102,6 +102,7 @@ class FrenetModel:
         for i, array in enumerate(self._rhs_in):
             self._rhs_buffer.set_arg(i, memoryview(array))
         self._rhs_buffer.set_res(0, memoryview(self._rhs_out))
+        self._busy = False
 
     def __getstate__(self):   # the buffer is a native object: rebuilt on unpickling / copying
         return {k: v for k, v in self.__dict__.items()
@@ -120,23 +121,39 @@ class FrenetModel:
 
     def f(self, x, u, kappa, v) -> np.ndarray:
         """dx/dt (NX,) at state x, input u, curvature kappa (1/m) and speed v (m/s), as a new array."""
-        x_in, u_in, p_in = self._rhs_in
-        x_in[:] = x
-        u_in[:] = u
-        p_in[:] = (kappa, v, dynamics.handover_weight(v))
-        self._rhs_eval()
-        return self._rhs_out.copy()
+        self._enter()
+        try:
+            x_in, u_in, p_in = self._rhs_in
+            x_in[:] = x
+            u_in[:] = u
+            p_in[:] = (kappa, v, dynamics.handover_weight(v))
+            self._rhs_eval()
+            return self._rhs_out.copy()
+        finally:
+            self._busy = False
 
     def linearize_point(self, x0, u0, kappa: float, v: float):
         """Continuous-time (f0 (NX,), A (NX, NX), B (NX, NU)) at one point (x0, u0), curvature kappa
         (1/m) and speed v (m/s): the values of `linearize` for a single stage, as new arrays."""
-        x_in, u_in, p_in = self._point_in
-        x_in[:] = x0
-        u_in[:] = u0
-        p_in[:] = (kappa, v, dynamics.handover_weight(v))
-        self._point_eval()
-        f0, a, b = self._point_out
-        return f0.copy(), a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy()
+        self._enter()
+        try:
+            x_in, u_in, p_in = self._point_in
+            x_in[:] = x0
+            u_in[:] = u0
+            p_in[:] = (kappa, v, dynamics.handover_weight(v))
+            self._point_eval()
+            f0, a, b = self._point_out
+            return f0.copy(), a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy()
+        finally:
+            self._busy = False
+
+    def _enter(self) -> None:
+        """Guard of the evaluation buffers (nodes/hot_path.py, trick 4): a call while another is
+        in progress (another thread, or re-entered) would overwrite its inputs."""
+        if self._busy:
+            raise RuntimeError("FrenetModel: evaluation buffers in use by another call (one thread "
+                               "per model; build a FrenetModel per thread)")
+        self._busy = True
 
     def linearize(self, x0, u0, kappa, v):
         """Continuous-time (f0, A, B) at (x0, u0) for each stage curvature in `kappa` (n,).

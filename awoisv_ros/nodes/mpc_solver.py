@@ -28,6 +28,7 @@ from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter, array_msg, status_msg
+from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, config_path, declare, help_text, mpc_file, one_of, positive, stamp_window
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
@@ -204,12 +205,10 @@ class MpcSolverNode(Node):
             speed = (float(horizon.v_cmd[0]), self.p["accel_limit"], 0.0)
         self.last_steer = (cmd.theta_R, cmd.beta_R)
         self.controller_stop = cmd.reason if cmd.safe_stop else ""
-        # Refilled in place: a step runs in the callback of a new frenet_state or reference_horizon
-        # sample, whose DDS publishes have serialised the previous commands before the next step;
-        # the in-process subscribers keep decoded values only (the stamp object is replaced, not
-        # written). The watchdog's safe stop publishes messages of its own.
-        self._speed_msg = cv.vector3_msg(stamp, *speed, reuse=self._speed_msg)
-        self._steer_msg = cv.vector3_msg(stamp, cmd.theta_R, cmd.beta_R, 0.0, reuse=self._steer_msg)
+        # Refilled in place unless a subscriber still holds them (hot_path.reusable); the
+        # watchdog's safe stop publishes messages of its own.
+        self._speed_msg = cv.vector3_msg(stamp, *speed, reuse=reusable(self._speed_msg))
+        self._steer_msg = cv.vector3_msg(stamp, cmd.theta_R, cmd.beta_R, 0.0, reuse=reusable(self._steer_msg))
         self.speed_pub.publish(self._speed_msg)
         self.steer_pub.publish(self._steer_msg)
         self.status_pub.publish(array_msg(stamp, [self._solve_status(cmd)]))

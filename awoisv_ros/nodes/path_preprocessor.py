@@ -27,6 +27,7 @@ from ..frenet.horizon import horizon_speed
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
+from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, declare, non_negative, one_of, positive, stamp_window
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
@@ -171,13 +172,12 @@ class PathPreprocessorNode(Node):
         v, beta = cv.speed_and_sideslip(pose.vx, pose.vy)
         horizon = path.horizon(s, horizon_speed(v), p["mpc_period"], p["horizon"])
         v_cmd = path.speed_profile.command(horizon.s)
-        # Both messages are refilled in place: safe because each odometry sample comes over DDS in
-        # its own callback (the plant is never handed over in-process), so the previous messages
-        # were published on DDS, and decoded by the in-process mpc_solver (which keeps only the
-        # stamp object, replaced here, not written), before these are written.
-        self._horizon_msg = cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd, reuse=self._horizon_msg)
+        # Both messages are refilled in place unless a subscriber still holds them (hot_path.reusable)
+        self._horizon_msg = cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd,
+                                         reuse=reusable(self._horizon_msg))
         self.horizon_pub.publish(self._horizon_msg)
-        self._frenet_msg = cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r, reuse=self._frenet_msg)
+        self._frenet_msg = cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r,
+                                       reuse=reusable(self._frenet_msg))
         self.frenet_pub.publish(self._frenet_msg)
         self.watchdog.admit("odom", stamp_ns * 1e-9, now)
         t_run = (stamp_ns - self.t_first_ns) * 1e-9

@@ -16,7 +16,6 @@ install tests wait for. `-h`/`--help` before `--ros-args` prints the parameters 
 """
 from __future__ import annotations
 
-import gc
 import importlib
 import os
 import signal
@@ -30,6 +29,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from . import intra_process, qos
+from .hot_path import freeze_startup_objects
 from .params import check_params_files, params_file_args
 
 NODE_CLASSES = {
@@ -104,8 +104,7 @@ def spin(names, args=None) -> int:
             executor.add_node(node)
         if nodes and not stop:
             nodes[0].get_logger().info(f"ready: {' + '.join(names)}")
-        gc.collect()
-        gc.freeze()  # start-up objects out of the collector's way: shorter GC pauses in the 50 Hz loop
+        freeze_startup_objects()   # shorter GC pauses in the 50 Hz loop (nodes/hot_path.py)
         while not stop and rclpy.ok():  # spin_once slices let Python run the signal handler
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):

@@ -1,0 +1,43 @@
+"""The per-cycle speed tricks of the 50 Hz chain in one place, each with its contract and guard.
+
+1. Refilled messages. path_preprocessor (Frenet state, horizon) and mpc_solver (speed, steer
+   commands) refill one message object per topic instead of building a new one each cycle.
+   Contract: nobody else holds the object when it is refilled. Guard: `reusable(msg)` hands the
+   object back for refilling only when the publishing node's attribute is its only holder
+   (reference count); if a subscriber kept it (an in-process callback that stored the message,
+   or a delayed publish still holding it) the node builds a new message instead and counts the
+   event in `REFILL_SKIPPED`, so a kept message is never changed under its holder.
+2. Intra-process hand-over and deferred DDS publishing (nodes/intra_process.py): in a composed
+   process the chain's callbacks get the publisher's message object and run before any DDS
+   serialisation. Contract: callbacks do not modify the message (guard 1 covers keeping it).
+3. The garbage collector: automatic collections are held back while a chain runs
+   (intra_process.batch) and the start-up objects are frozen once (`freeze_startup_objects`,
+   called by runtime.spin when the nodes are ready), so collections in the loop are short.
+4. The casadi evaluation buffers of control.prediction_model.FrenetModel (f and linearize_point
+   write into preallocated arrays). Contract: one thread per model; guard: a call from a second
+   thread raises RuntimeError instead of corrupting the other thread's numbers.
+"""
+from __future__ import annotations
+
+import gc
+import sys
+
+REFILL_SKIPPED = [0]   # messages built anew because a subscriber still held the previous one
+_HOLDERS = 3           # sys.getrefcount's own argument, the caller's argument, the node's attribute
+
+
+def reusable(msg):
+    """`msg` when only its publishing node holds it (safe to refill in place), else None (the
+    caller builds a new message; counted in REFILL_SKIPPED)."""
+    if msg is None:
+        return None
+    if sys.getrefcount(msg) > _HOLDERS:
+        REFILL_SKIPPED[0] += 1
+        return None
+    return msg
+
+
+def freeze_startup_objects() -> None:
+    """Collect once and move every surviving start-up object out of the collector's generations."""
+    gc.collect()
+    gc.freeze()
