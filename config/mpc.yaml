@@ -26,6 +26,7 @@ mpc_solver:
     osqp_max_iter: 400             # OSQP iteration cap
     accept_residual: 0.01          # accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this
     osqp_time_limit: 0.0           # s, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap bounds the time)
+    qp_backend: osqp-direct        # osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API (reference, same solutions)
     # tube (T-LTVMPC, FT-LTVMPC)
     feedback_gain: lqr             # lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3
     feedback_input_weight: 300.0   # -, LQR input weight = r_diag x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)

@@ -73,7 +73,7 @@ def test_solver_failure_uses_the_shifted_plan_then_stops_safely(vehicle):
     meas = MeasuredState(0.0, 0.3, 0.0, 0.0, 0.0, 5.0)
     first = ctrl.step(meas, ref)
     assert first.solved
-    ctrl.qp.solver.update_settings(max_iter=1)
+    ctrl.qp.backend.solver.update_settings(max_iter=1)
     statuses = [ctrl.step(MeasuredState(0.1 * k, 0.3, 0.02, 0.01, 0.01, 5.0), ref) for k in range(5)]
     assert [c.status for c in statuses[:3]] == [SolveStatus.SHIFTED_PREVIOUS] * 3
     assert all("maximum iterations" in c.reason for c in statuses[:3])

@@ -108,3 +108,20 @@ def test_a_solution_is_not_changed_by_the_next_solve(vehicle):
     assert not np.array_equal(second.u, kept_u)
     np.testing.assert_array_equal(first.u, kept_u)
     np.testing.assert_array_equal(first.x, kept_x)
+
+
+def test_public_api_and_direct_backends_give_identical_solutions(vehicle):
+    """The reference backend (OSQP's public API) and the fast path (its extension solver) on the
+    same sequence of steps: the same commands, bit for bit."""
+    ctrls = {b: LtvMpc(vehicle, MpcConfig.from_yaml(qp_backend=b)) for b in ("osqp", "osqp-direct")}
+    assert {c.qp.backend.name for c in ctrls.values()} == {"osqp", "osqp-direct"}
+    for k in range(30):
+        meas = MeasuredState(k * 0.1, 0.3 - 0.02 * k, 0.05 - 0.003 * k, 0.1, 0.02, 5.0)
+        a, b = (c.step(meas, _reference(c.n, kappa=1 / (40 + k))) for c in ctrls.values())
+        assert (a.theta_R, a.beta_R, a.status, a.iterations) == (b.theta_R, b.beta_R, b.status, b.iterations)
+
+
+def test_unknown_qp_backend_is_refused():
+    from awoisv_ros.config_check import ConfigError
+    with pytest.raises(ConfigError, match="qp_backend"):
+        MpcConfig(qp_backend="gurobi")

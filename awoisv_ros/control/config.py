@@ -77,6 +77,7 @@ class MpcConfig:
     osqp_max_iter: int = 400
     accept_residual: float = 0.01
     osqp_time_limit: float = 0.0
+    qp_backend: str = "osqp-direct"
     feedback_gain: str = "lqr"
     feedback_input_weight: float = 300.0
     feedback_integral_weight: tuple = (10.0, 0.0)
@@ -99,7 +100,7 @@ class MpcConfig:
 
     def __post_init__(self) -> None:
         for name, value in (("controller", self.controller), ("input_reference", self.input_reference),
-                            ("feedback_gain", self.feedback_gain)):
+                            ("feedback_gain", self.feedback_gain), ("qp_backend", self.qp_backend)):
             if not isinstance(value, str):
                 raise ConfigError(None, name, f"must be a string, got {type(value).__name__} {value!r}")
         if self.controller not in CONTROLLER_NAMES:
@@ -108,6 +109,8 @@ class MpcConfig:
             raise ConfigError(None, "input_reference", f"feedforward or absolute, got {self.input_reference!r}")
         if self.actuator_model not in ("none", "lag"):
             raise ConfigError(None, "actuator_model", f"none or lag, got {self.actuator_model!r}")
+        if self.qp_backend not in ("osqp-direct", "osqp"):
+            raise ConfigError(None, "qp_backend", f"osqp-direct or osqp, got {self.qp_backend!r}")
         if self.feedback_gain not in ("paper", "lqr"):
             raise ConfigError(None, "feedback_gain", f"paper or lqr, got {self.feedback_gain!r}")
         for name, size in _VECTOR_SIZES.items():

@@ -115,7 +115,7 @@ class LtvMpc:
         settings = dict(eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter,
                         time_limit=cfg.osqp_time_limit or 1e10, warm_starting=True, polishing=False,
                         verbose=False, check_termination=5)
-        self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings, cfg.accept_residual)
+        self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings, cfg.accept_residual, cfg.qp_backend)
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self._wheel_pos = vehicle.wheel_positions
         self._zoh_steps = np.array([cfg.mpc_period, cfg.control_period])   # s

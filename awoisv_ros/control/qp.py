@@ -16,9 +16,12 @@ states x = [s, d, e_psi, beta, r], inputs u = [theta_R, beta_R], slacks of the s
 
 Each step only values change: `update` writes q, l, u and the A-matrix values (kept in CSC order)
 in place through precomputed index maps (no setup, no sparse rebuild); OSQP keeps its workspace and
-warm start. The per-step calls go straight to the OSQP extension solver (`OSQP._solver`): the
-Python wrapper would clip l, u to +-OSQP_INFTY (stored clipped here from the start), cache the data
-for derivatives and copy every info field on each call.
+warm start. Two backends carry the per-step calls: `OsqpBackend` (reference) through OSQP's public
+Python API, and `OsqpDirectBackend` (default, the fast path) straight to the extension solver
+(`OSQP._solver`, osqp 1.1), skipping what the wrapper adds per call (clipping l, u to
++-OSQP_INFTY, stored clipped here from the start; the derivative cache; a copy of every info
+field). Both give the same solutions (test/test_qp.py); without the extension attribute the
+direct backend falls back to the public API.
 """
 from __future__ import annotations
 
@@ -91,11 +94,56 @@ class _EntryTable:
         return mat, position
 
 
+class OsqpBackend:
+    """OSQP through its public Python API (setup, update, solve): the reference backend."""
+
+    name = "osqp"
+
+    def __init__(self, p_mat, q, a_mat, lo, hi, settings: dict):
+        self.solver = osqp.OSQP()
+        self.solver.setup(p_mat, q, a_mat, lo, hi, **settings)
+
+    def update(self, q, lo, hi, a_values) -> None:
+        self.solver.update(q=q, l=lo, u=hi, Ax=a_values)
+
+    def solve(self):
+        """(info with status, iter, prim_res, dual_res; primal solution or None)."""
+        result = self.solver.solve(raise_error=False)
+        return result.info, result.x
+
+
+class OsqpDirectBackend(OsqpBackend):
+    """The same OSQP problem, per-step calls straight to the extension solver (osqp 1.1's
+    `OSQP._solver`); the public API when that attribute is missing."""
+
+    name = "osqp-direct"
+
+    def __init__(self, p_mat, q, a_mat, lo, hi, settings: dict):
+        super().__init__(p_mat, q, a_mat, lo, hi, settings)
+        self._ext = getattr(self.solver, "_solver", None)
+
+    def update(self, q, lo, hi, a_values) -> None:
+        if self._ext is None:
+            return super().update(q, lo, hi, a_values)
+        self._ext.update_data_vec(q=q, l=lo, u=hi)
+        self._ext.update_data_mat(P_x=None, P_i=None, A_x=a_values, A_i=None)
+
+    def solve(self):
+        if self._ext is None:
+            return super().solve()
+        self._ext.solve()
+        return self._ext.info, self._ext.solution.x
+
+
+BACKENDS = {b.name: b for b in (OsqpBackend, OsqpDirectBackend)}
+
+
 class MpcQp:
-    """The OSQP problem for a horizon of n stages and n_wheels steering-rate rows per stage."""
+    """The OSQP problem for a horizon of n stages and n_wheels steering-rate rows per stage;
+    `backend`: a name in BACKENDS (osqp-direct, the default, or osqp, the public-API reference)."""
 
     def __init__(self, horizon: int, n_wheels: int, weights: QpWeights, osqp_settings: dict,
-                 accept_residual: float = 0.0):
+                 accept_residual: float = 0.0, backend: str = OsqpDirectBackend.name):
         n = self.n = int(horizon)
         self.n_wheels = n_wheels
         self.accept_residual = accept_residual
@@ -108,9 +156,9 @@ class MpcQp:
         self.nz = self.ief + 1
         self._build_cost(weights)
         self._build_constraints()
-        self.solver = osqp.OSQP()
-        self.solver.setup(self.p_mat, self.q, self.a_mat, self.l, self.u, **osqp_settings)
-        self._osqp = self.solver._solver
+        if backend not in BACKENDS:
+            raise ValueError(f"QP backend {backend!r}: one of {', '.join(BACKENDS)}")
+        self.backend = BACKENDS[backend](self.p_mat, self.q, self.a_mat, self.l, self.u, osqp_settings)
 
     # ---- construction -------------------------------------------------------------------------
     def _build_cost(self, w: QpWeights) -> None:
@@ -277,14 +325,12 @@ class MpcQp:
         prev_rate = c_delta @ u_prev
         lo[v["rate_first"]] = prev_rate - rate_bound_first
         hi[v["rate_first"]] = prev_rate + rate_bound_first
-        self._osqp.update_data_vec(q=self.q, l=lo, u=hi)
-        self._osqp.update_data_mat(P_x=None, P_i=None, A_x=vals, A_i=None)
+        self.backend.update(self.q, lo, hi, vals)
 
     def solve(self) -> QpSolution:
         t0 = time.perf_counter()
-        self._osqp.solve()
+        info, primal = self.backend.solve()
         elapsed = time.perf_counter() - t0
-        info, primal = self._osqp.info, self._osqp.solution.x
         status = info.status
         finite = primal is not None and bool(np.isfinite(primal).all())
         capped = status in ("maximum iterations reached", "run time limit reached")
