@@ -53,8 +53,9 @@ from .codec import (
     check_n_axles,
     decode_frame,
 )
+from .timeout import TIME_TOLERANCE_S as _TIME_TOLERANCE_S
+from .timeout import CommandTimeout
 
-_TIME_TOLERANCE_S = 1e-9  # float round-off allowed on the timeout boundary
 _SECOC_COUNTER_MODULO = 256  # the SecOC frames' 8-bit truncated freshness value
 
 
@@ -143,11 +144,12 @@ class SteeringEcu:
         self._codec = AwoisvCodec(self.n_axles)
         self._counters = EcuCounters()
         self._t: float | None = None
+        self._timeout = CommandTimeout(self.timeout_s, self.rearm_cycles)
         self.reset()
 
     def reset(self) -> None:
         """Explicit reset (as a restart): clears a latched fault and all references -> WAITING."""
-        self._state = EcuState.WAITING
+        self._timeout.reset()
         self._fault = EcuFault.NONE
         self._last: dict[int, tuple[int, float, bytes]] = {}  # id -> (counter, t [s], data)
         self._repeats: dict[int, int] = {}  # id -> consecutive repeats of its counter
@@ -160,12 +162,16 @@ class SteeringEcu:
         self._last_set_t: float | None = None
         self._last_drive_t: float | None = None
         self._set_since_drive = False
-        self._run = 0  # consecutive complete cycles without a counter error
 
     @property
     def state(self) -> EcuState:
         """State as of the last feed/poll."""
         return self._state
+
+    @property
+    def _state(self) -> EcuState:
+        """FAULT while a fault is latched, else the command-timeout rule's state."""
+        return EcuState.FAULT if self._fault is not EcuFault.NONE else self._timeout.state
 
     @property
     def fault(self) -> EcuFault:
@@ -246,34 +252,20 @@ class SteeringEcu:
         self._t = t
         self._update_state(t)
 
-    def _fresh(self, t: float) -> bool:
-        return (
-            self._last_set_t is not None
-            and self._last_drive_t is not None
-            and t - self._last_set_t <= self.timeout_s + _TIME_TOLERANCE_S
-            and t - self._last_drive_t <= self.timeout_s + _TIME_TOLERANCE_S
-        )
-
     def _latch(self, fault: EcuFault) -> None:
         if self._fault is EcuFault.NONE:
-            self._fault = fault
-            if self._state is not EcuState.TIMEOUT_SAFE_STOP:
+            if self._timeout.state is not EcuState.TIMEOUT_SAFE_STOP:
                 self._held = self._wheel_angles
-            self._state = EcuState.FAULT
+            self._fault = fault
 
     def _update_state(self, t: float) -> None:
         if self._fault is not EcuFault.NONE:
-            self._state = EcuState.FAULT
-        elif self._fresh(t):
-            if self._state is EcuState.TIMEOUT_SAFE_STOP and self._run < self.rearm_cycles:
-                return
-            self._state = EcuState.SAFE_STOP if self._drive.safe_stop else EcuState.OK
-        elif self._state in (EcuState.OK, EcuState.SAFE_STOP):
-            self._state = EcuState.TIMEOUT_SAFE_STOP
+            return   # latched: only reset() leaves FAULT
+        fresh = self._timeout.fresh(t, self._last_set_t, self._last_drive_t)
+        if self._timeout.update(fresh, fresh and self._drive.safe_stop):   # lapsed just now
             self._counters.timeouts += 1
             self._held = self._wheel_angles
             self._pending = {}
-            self._run = 0
 
     def _decode(self, msg: can.Message):
         if self.security is not None and msg.arbitration_id in COMMAND_IDS:
@@ -311,7 +303,7 @@ class SteeringEcu:
             return False
         if not self._counter_in_sequence(msg.arbitration_id, frame.counter, bytes(msg.data), t):
             c.bad_counter += 1
-            self._run = 0
+            self._timeout.break_run()
             return False
         if is_axle:
             if (
@@ -359,9 +351,9 @@ class SteeringEcu:
             and t - self._last_drive_t <= self.timeout_s + _TIME_TOLERANCE_S
         )
         if self._set_since_drive:
-            self._run = self._run + 1 if gap_ok else 1
+            self._timeout.cycle(gap_ok)
         else:
-            self._run = 0
+            self._timeout.break_run()
         self._set_since_drive = False
         self._drive = frame
         self._last_drive_t = t

@@ -36,6 +36,7 @@ from rosgraph_msgs.msg import Clock
 from msg_bridge import DB, EcuCommand, EcuState, SteeringEcu, open_bus
 from msg_bridge.bus import SUPPORTED_INTERFACES
 from msg_bridge.secoc import SECURITY_MODES, security_from_params
+from msg_bridge.timeout import CommandTimeout
 
 from ..dynamics import kinematic_motion
 from ..frenet import load_scenario
@@ -113,14 +114,18 @@ _ACCEL_SIGNAL = DB.get_message_by_name("DriveCmd").get_signal_by_name("AccelLimi
 
 
 class TopicCommandLink:
-    """Commands from /awoisv/wheel_cmd and /awoisv/speed_cmd with the ECU's timeout rule and its
-    ranges (the DBC's SpeedRef and AccelLimit ranges, wheel angles within the vehicle's steer_max):
-    a command out of range is rejected (counted, `rejection` says why) and puts the plant in the
-    ECU safe state (wheels held, deceleration at safe_decel) until a valid cycle follows it.
-    `now` is the time base of `command(t)`: the plant's simulated time or time.monotonic()."""
+    """Commands from /awoisv/wheel_cmd and /awoisv/speed_cmd with the ECU's timeout rule
+    (msg_bridge.timeout.CommandTimeout: a cycle is a wheel command with a speed command; after a
+    timeout, `rearm_cycles` cycles in a row re-arm) and its ranges (the DBC's SpeedRef and
+    AccelLimit ranges, wheel angles within the vehicle's steer_max): a command out of range is
+    rejected (counted, `rejection` says why) and puts the plant in the ECU safe state (wheels
+    held, deceleration at safe_decel) until a valid cycle follows it. `now` is the time base of
+    `command(t)`: the plant's simulated time or time.monotonic()."""
 
-    def __init__(self, node, names, period: float, timeout_periods: int, safe_decel: float, max_steer: float):
-        self.names, self.timeout = names, period * timeout_periods
+    def __init__(self, node, names, period: float, timeout_periods: int, safe_decel: float, max_steer: float,
+                 rearm_cycles: int = 5):
+        self.names = names
+        self.rule = CommandTimeout(period * timeout_periods, rearm_cycles)
         self.safe_decel, self.max_steer = safe_decel, max_steer
         self.angles = None
         self.speed = None
@@ -129,11 +134,10 @@ class TopicCommandLink:
         self.cycle = threading.Event()
         self.cycle_at = 0.0   # time.monotonic() of the last complete cycle, s
         self.cycles = 0
-        self.timeouts = 0
         self.rejected = 0
         self.rejection = ""           # why the last command was rejected ('' once a valid cycle followed)
         self._valid_since = set()     # kinds (wheels, speed) valid since the last rejection
-        self.state = EcuState.WAITING
+        self.state = EcuState.WAITING   # as reported: SAFE_STOP while a rejection holds, else the rule's
         qos.subscription(node, qos.WHEEL_CMD, self._on_wheels)
         qos.subscription(node, qos.SPEED_CMD, self._on_speed)
 
@@ -157,9 +161,11 @@ class TopicCommandLink:
             self._reject(f"wheel_cmd: angle {float(np.max(np.abs(angles))):.4g} rad beyond steer_max "
                          f"{self.max_steer:.4g} rad")
             return
+        now = self.now()
+        self.rule.cycle(self.rule.fresh(now, self.t_wheels, self.t_speed))   # run goes on if still fresh
         self.angles = angles
         self._valid("wheels")
-        self.t_wheels = self.now()
+        self.t_wheels = now
         self.cycles += 1
         self.cycle_at = time.monotonic()
         self.cycle.set()
@@ -182,19 +188,20 @@ class TopicCommandLink:
         self._valid("speed")
         self.t_speed = self.now()
 
+    @property
+    def timeouts(self) -> int:
+        return self.rule.timeouts
+
     def command(self, t: float) -> EcuCommand:
-        fresh = (self.t_wheels is not None and self.t_speed is not None
-                 and t - self.t_wheels <= self.timeout + 1e-9 and t - self.t_speed <= self.timeout + 1e-9)
+        fresh = self.rule.fresh(t, self.t_wheels, self.t_speed)
         if self.rejection:
             self.state = EcuState.SAFE_STOP
             return EcuCommand(self.angles, 0.0, self.safe_decel, True)
-        if fresh:
-            self.state = EcuState.SAFE_STOP if self.speed.safe_stop else EcuState.OK
-        elif self.state in (EcuState.OK, EcuState.SAFE_STOP):
-            self.state = EcuState.TIMEOUT_SAFE_STOP
-            self.timeouts += 1
-        if not fresh or self.speed.safe_stop:
-            return EcuCommand(self.angles, 0.0, self.speed.accel_limit if fresh else self.safe_decel, True)
+        self.rule.update(fresh, fresh and self.speed.safe_stop)
+        self.state = self.rule.state
+        if self.state is not EcuState.OK:   # timed out, re-arming, waiting, or the command's own stop
+            accel = self.speed.accel_limit if self.state is EcuState.SAFE_STOP else self.safe_decel
+            return EcuCommand(self.angles, 0.0, accel, True)
         return EcuCommand(self.angles, self.speed.speed, self.speed.accel_limit, False)
 
     def values(self) -> dict:
@@ -296,7 +303,7 @@ class PlantSimulatorNode(Node):
             self.link = CanCommandLink(self.bus, ecu)
         else:
             self.link = TopicCommandLink(self, self.names, p["control_period"], p["ecu_timeout_periods"],
-                                         p["ecu_safe_deceleration"], self.vehicle.steer_max)
+                                         p["ecu_safe_deceleration"], self.vehicle.steer_max, p["ecu_rearm_cycles"])
         if self.sim:
             self.link.now = lambda: self.t_ns * 1e-9
         self.odom_pub = qos.publisher(self, qos.ODOM)
