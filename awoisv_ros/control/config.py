@@ -42,6 +42,73 @@ LIMITS = {
     "nominal_correction_time": Limit("s", 0.0, 1e4),
 }
 
+# name -> (unit, description) of every MpcConfig field: the mpc_solver node's ROS declarations,
+# the README table and config/mpc.yaml's comments come from here (tools/param_tables.py)
+PARAM_DOCS = {
+    'controller': ('-', 'ltvmpc | t-ltvmpc | ft-ltvmpc | nmpc | cmpc'),
+    'control_period': ('s', 's, 50 Hz'),
+    'mpc_period': ('s', 's, T_mpc'),
+    'horizon': ('stages', 'stages'),
+    'q_diag': ('1/m^2, 1/rad^2', 'weights on [s (1/m^2), d (1/m^2), e_psi, beta, r (1/rad^2)]'),
+    'r_diag': ('1/rad^2', 'weights on [theta_R, beta_R] (1/rad^2)'),
+    'pf_diag': ('1/m^2, 1/rad^2', 'terminal weights, as q_diag'),
+    'input_reference': ('-', 'feedforward: R weighs u - u_ff(kappa, e_psi_ref); absolute: R weighs u'),
+    'actuator_model': ('-',
+        'none: inputs act at once (the paper) | lag: steering lag state (vehicle steer_time_constant, '
+        'steer_rate_max) predicted over its dead time'),
+    'delay_compensation_steps': ('periods',
+        'control periods of transport delay predicted forward over the inputs already sent (0 = off, the '
+        'paper)'),
+    'beta_band': ('rad', 'rad, |beta - beta_R| <= 10 deg (soft)'),
+    'r_max': ('rad/s', 'rad/s, |r| bound (soft)'),
+    'steer_rate_max': ('rad/s', 'rad/s, wheel steering rate bound (90 deg/s)'),
+    'input_limit': ('rad', 'rad, |theta_R|, |beta_R| <= 89 deg (open interval (-pi/2, pi/2))'),
+    'losm_margin': ('m', 'm, ICR kept at |C0| >= M/2 + margin (LoSM)'),
+    'terminal_d': ('m', 'm, terminal set half-width on d (soft)'),
+    'terminal_e_psi': ('rad', 'rad, terminal set half-width on e_psi - e_psi_ref (soft)'),
+    'slack_quadratic': ('-', 'weight on squared soft-constraint violation'),
+    'slack_linear': ('-', 'weight on soft-constraint violation (exact penalty)'),
+    'osqp_eps_abs': ('-', 'OSQP absolute tolerance'),
+    'osqp_eps_rel': ('-', 'OSQP relative tolerance'),
+    'osqp_max_iter': ('iterations', 'OSQP iteration cap'),
+    'accept_residual': ('-', 'accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this'),
+    'osqp_time_limit': ('s',
+        's, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap '
+        'bounds the time)'),
+    'qp_backend': ('-',
+        "osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API "
+        '(reference, same solutions)'),
+    'feedback_gain': ('-', 'lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3'),
+    'feedback_input_weight': ('-',
+        "-, LQR input weight = r_diag x this (keeps the 50 Hz feedback below the steering actuators' "
+        'bandwidth)'),
+    'feedback_integral_weight': ('1/(m s)^2, 1/(rad s)^2',
+        'LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no '
+        'integral action)'),
+    'integral_limit': ('rad', 'rad, anti-windup: |K_i z| per input at most this'),
+    'integral_leak_time': ('s', "s, time constant of the integrators' leak (0 = pure integrators)"),
+    'k_e': ('rad/m, rad/rad, rad s/rad', '2x5 row-major, Table 3'),
+    'noise_bound': ('m, rad, rad/s', 'M_e: disturbance box on [s, d, e_psi, beta, r]'),
+    'tube_reset_factor': ('-', 're-centre the nominal state when |e_i| > factor * tube half-width'),
+    'nominal_correction_time': ('s',
+        's, time constant with which the nominal state is pulled towards the measurement (x_bar += T/this e; '
+        "0 = off, the paper's tube)"),
+    'max_tightening': ('-', '-, tube tightening capped at this fraction of each bound'),
+    'kalman_process_var': ('m^2, rad^2, rad^2/s^2', 'Q_k diagonal'),
+    'kalman_measurement_var': ('m^2, rad^2, rad^2/s^2', 'R_k diagonal (M_e^2)'),
+    'hysteresis': ('m, rad, rad/s', 'epsilon_i of Eq. 51 on [s, d, e_psi, beta, r]'),
+    'max_abs_d': ('m', 'm'),
+    'max_abs_r': ('rad/s', 'rad/s'),
+    'max_abs_speed': ('m/s', 'm/s'),
+    'safe_deceleration': ('m/s^2', 'm/s^2, demanded when refusing or failing'),
+    'max_fallback_steps': ('steps', 'control steps on the shifted previous solution before safe stop'),
+}
+SECTIONS = {   # config/mpc.yaml: a comment line before these parameters
+    'feedback_gain': 'tube (T-LTVMPC, FT-LTVMPC)',
+    'kalman_process_var': 'filter (FT-LTVMPC)',
+    'max_abs_d': 'measurement validation (refused outside: safe command)',
+}
+
 
 
 def default_mpc_file() -> Path:

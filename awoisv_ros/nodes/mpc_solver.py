@@ -15,13 +15,12 @@ node clock are refused (WARN, counted) and do not feed the watchdog.
 from __future__ import annotations
 
 from dataclasses import fields
-from pathlib import Path
 
 from rclpy.node import Node
 
 from ..config_check import Limit
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
-from ..control.config import CONTROLLER_NAMES
+from ..control.config import CONTROLLER_NAMES, PARAM_DOCS
 from ..control.config import LIMITS as CONTROLLER_LIMITS
 from ..control.layout import STATE_NAMES
 from ..vehicle import VEHICLE_FILE, VehicleParams
@@ -33,44 +32,18 @@ from .params import STAMP_PARAMS, Param, config_path, declare, help_text, mpc_fi
 from .runtime import main_for
 from .watchdog import DropCounter, FreshnessWatchdog
 
-# Units of the controller parameters; their descriptions are the comments of config/mpc.yaml
-# (the file the ROS-free core reads too) and their defaults come from MpcConfig.
-CONTROLLER_UNITS = {
-    "controller": "-", "control_period": "s", "mpc_period": "s", "horizon": "stages",
-    "q_diag": "1/m^2, 1/rad^2", "r_diag": "1/rad^2", "pf_diag": "1/m^2, 1/rad^2", "input_reference": "-",
-    "actuator_model": "-", "delay_compensation_steps": "periods",
-    "beta_band": "rad", "r_max": "rad/s", "steer_rate_max": "rad/s", "input_limit": "rad", "losm_margin": "m",
-    "terminal_d": "m", "terminal_e_psi": "rad", "slack_quadratic": "-", "slack_linear": "-",
-    "osqp_eps_abs": "-", "osqp_eps_rel": "-", "osqp_max_iter": "iterations", "accept_residual": "-",
-    "osqp_time_limit": "s", "feedback_gain": "-", "feedback_input_weight": "-",
-    "feedback_integral_weight": "1/(m s)^2, 1/(rad s)^2", "integral_limit": "rad", "integral_leak_time": "s",
-    "k_e": "rad/m, rad/rad, rad s/rad",
-    "noise_bound": "m, rad, rad/s", "tube_reset_factor": "-", "nominal_correction_time": "s", "max_tightening": "-",
-    "kalman_process_var": "m^2, rad^2, rad^2/s^2", "kalman_measurement_var": "m^2, rad^2, rad^2/s^2",
-    "hysteresis": "m, rad, rad/s", "max_abs_d": "m", "max_abs_r": "rad/s", "max_abs_speed": "m/s",
-    "safe_deceleration": "m/s^2", "max_fallback_steps": "steps",
-}
-
-
-def _yaml_comments(path=None) -> dict:
-    """Comment of each `key: value  # comment` line of the controller file (config/mpc.yaml)."""
-    out = {}
-    for line in Path(path or mpc_file()).read_text().splitlines():
-        key, sep, rest = line.strip().partition(":")
-        if sep and "#" in rest and not key.startswith("#"):
-            out[key] = rest.split("#", 1)[1].strip()
-    return out
-
 
 def controller_params() -> tuple[Param, ...]:
-    defaults, comments = MpcConfig(), _yaml_comments()
+    """The controller parameters as node parameters: MpcConfig's defaults, control.config's units,
+    descriptions (PARAM_DOCS) and ranges (LIMITS)."""
+    defaults = MpcConfig()
     out = []
     for f in fields(MpcConfig):
         if f.name == "extra":
             continue
         check, rule = (one_of(*CONTROLLER_NAMES), "a controller name") if f.name == "controller" else (None, "")
-        out.append(Param(f.name, getattr(defaults, f.name), CONTROLLER_UNITS.get(f.name, "see config/mpc.yaml"),
-                         comments.get(f.name, "controller parameter, see config/mpc.yaml"), check, rule,
+        unit, description = PARAM_DOCS[f.name]
+        out.append(Param(f.name, getattr(defaults, f.name), unit, description, check, rule,
                          CONTROLLER_LIMITS.get(f.name) if f.type in ("float", "int") else None))
     return tuple(out)
 
@@ -88,7 +61,7 @@ NODE_PARAMS = (
 
 
 def __getattr__(name: str):
-    """PARAMS (node + controller parameters) is built on first use: it reads config/mpc.yaml."""
+    """PARAMS: the node's own parameters and the controller's (control.config.PARAM_DOCS)."""
     if name == "PARAMS":
         return NODE_PARAMS + controller_params()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -102,7 +75,6 @@ def node_help() -> str:
 
 _LEVELS = {SolveStatus.SOLVED: OK, SolveStatus.SOLVED_INACCURATE: WARN, SolveStatus.SHIFTED_PREVIOUS: WARN,
            SolveStatus.REJECTED_INPUT: ERROR, SolveStatus.SAFE_STOP: ERROR}
-
 
 
 class MpcSolverNode(Node):
