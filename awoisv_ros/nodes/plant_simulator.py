@@ -43,6 +43,7 @@ from ..frenet import load_scenario
 from ..sim import PlantConfig, SpeedController, TruthPlant
 from ..sim.config import PLANT_FILE
 from ..sim.speed_control import SpeedRamp
+from ..sim.tick_grid import TickGrid
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import faults, qos
@@ -286,10 +287,9 @@ class PlantSimulatorNode(Node):
         self.twist_var = (cfg.noise_speed ** 2, cfg.noise_speed ** 2, cfg.noise_yaw_rate ** 2)
         self.sim = p["time_mode"] == "sim"
         self.t_ns = 0
-        self.ticks = self.missed = self.overruns = 0
-        self.skipped = 0   # real time: periods without a tick of their own (the plant a period or more late)
+        self.ticks = self.missed = 0
+        self.grid = TickGrid(p["control_period"])   # real time: the 50 Hz wall-clock grid
         self.timing_events_dropped = 0
-        self.max_late = 0.0
         self.timing_events: list[dict] = []
         self.wall_start = None
         self.failure = ""
@@ -397,8 +397,7 @@ class PlantSimulatorNode(Node):
         self._wait_ready()
         dt = self.p["control_period"]
         status_every = max(1, round(self.p["status_period"] / dt))
-        self.wall_start = time.monotonic()
-        next_tick = self.wall_start
+        self.wall_start = self.grid.start()
         held = None   # real time: the command acting at the start of the period
         while self._running:
             meas = self.plant.measure()
@@ -415,8 +414,7 @@ class PlantSimulatorNode(Node):
                         break
                     self._advance(meas, self.link.command(self.t_ns * 1e-9), dt)
                 else:
-                    t_tick = next_tick
-                    next_tick += dt
+                    t_tick = self.grid.begin()
                     got, held = self._realtime_period(meas, held, t_tick, dt)
             except (FloatingPointError, ValueError) as exc:
                 self.failure = str(exc)
@@ -424,20 +422,13 @@ class PlantSimulatorNode(Node):
                 return
             self.missed += int(not got)
             if not self.sim:  # publish the next state on the tick (late: at once, keeping the grid)
-                late = time.monotonic() - next_tick
+                late = self.grid.lateness()
                 if late > 0.0 or not got:
                     if len(self.timing_events) < MAX_TIMING_EVENTS:
                         self.timing_events.append(self._timing_event(stamp_ns, got, t_tick, t_published, late))
                     else:
                         self.timing_events_dropped += 1
-                if late > 0.0:
-                    self.overruns += 1
-                    self.max_late = max(self.max_late, late)
-                    if late > dt:  # more than a period behind: restart the grid
-                        self.skipped += int(late // dt)
-                        next_tick = time.monotonic()
-                else:
-                    time.sleep(-late)
+                self.grid.end(late)
             self.t_ns += self.period_ns
             self.ticks += 1
             if self.bus is not None and self.ticks % status_every == 0:
@@ -461,8 +452,8 @@ class PlantSimulatorNode(Node):
         return {"time_mode": self.p["time_mode"], "command_source": self.p["command_source"],
                 "ticks": self.ticks, "sim_time_s": sim_time, "wall_time_s": wall,
                 "real_time_factor": sim_time / wall if wall > 0 else 0.0,
-                "missed_periods": self.missed, "overruns": self.overruns, "max_late_ms": self.max_late * 1e3,
-                "skipped_periods": self.skipped, "timing_events_dropped": self.timing_events_dropped,
+                "missed_periods": self.missed, "overruns": self.grid.overruns, "max_late_ms": self.grid.max_late * 1e3,
+                "skipped_periods": self.grid.skipped, "timing_events_dropped": self.timing_events_dropped,
                 **self.link.values()}
 
     def _report(self) -> None:

@@ -334,7 +334,7 @@ def test_plant_real_time_records_each_missed_period_with_its_timing(ros, collect
             advance(*args)
 
         node._advance = stall_once
-        assert ros.spin_until(lambda: node.skipped >= 1, 3.0)
+        assert ros.spin_until(lambda: node.grid.skipped >= 1, 3.0)
     finally:
         bus.shutdown()
     node.close()
