@@ -1,4 +1,6 @@
 """Reference paths in Frenet coordinates: construction, projection, horizon lookup, scenarios."""
+from __future__ import annotations
+
 from .angles import wrap_angle
 from .horizon import ReferenceHorizon
 from .path import DEFAULT_DS, DEFAULT_SEARCH_WINDOW, HORIZON_MIN_SPEED, ReferencePath

@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..config_check import Limit, check_number
 from .angles import wrap_angle
@@ -46,8 +47,9 @@ def _read_only(a: np.ndarray) -> np.ndarray:
 class ReferencePath:
     """Reference path tables plus evaluation, projection and horizon lookup (see module doc)."""
 
-    def __init__(self, s, x, y, psi, kappa, *, e_psi_ref=None, speed_profile: SpeedProfile | None = None,
-                 closed: bool = False, segments: tuple[SegmentSpan, ...] = ()):
+    def __init__(self, s: ArrayLike, x: ArrayLike, y: ArrayLike, psi: ArrayLike, kappa: ArrayLike, *,
+                 e_psi_ref: ArrayLike | None = None, speed_profile: SpeedProfile | None = None,
+                 closed: bool = False, segments: tuple[SegmentSpan, ...] = ()) -> None:
         arrays = {"s": s, "x": x, "y": y, "psi": psi, "kappa": kappa}
         arrays["e_psi_ref"] = np.zeros(np.shape(s)) if e_psi_ref is None else e_psi_ref
         arrays = {k: np.asarray(v, dtype=float) for k, v in arrays.items()}
@@ -92,7 +94,8 @@ class ReferencePath:
 
     # ----------------------------------------------------------------- construction
     @classmethod
-    def from_xy(cls, xy, smoothing=None, closed: bool = False, *, ds: float = DEFAULT_DS, dedupe: bool = False,
+    def from_xy(cls, xy: ArrayLike, smoothing: float | None = None, closed: bool = False, *,
+                ds: float = DEFAULT_DS, dedupe: bool = False,
                 e_psi_ref: float = 0.0, v_ref: float | None = None) -> "ReferencePath":
         """Spline through (n, 2) points in m (smoothing: None interpolates, else the expected RMS
         point-to-curve distance in m). Consecutive duplicate points raise unless dedupe=True (then
@@ -110,8 +113,10 @@ class ReferencePath:
         return cls(s, x, y, psi, kappa, e_psi_ref=np.full(s.shape, e), speed_profile=speed, closed=closed)
 
     @classmethod
-    def from_segments(cls, segments, ds: float = DEFAULT_DS, *, speed: float | None = None, speed_profile=None,
-                      peak_speed: float | None = None, closed: bool = False, start=(0.0, 0.0, 0.0)) -> "ReferencePath":
+    def from_segments(cls, segments: list[Segment | dict] | tuple[Segment | dict, ...], ds: float = DEFAULT_DS, *,
+                      speed: float | None = None, speed_profile: dict | None = None,
+                      peak_speed: float | None = None, closed: bool = False,
+                      start: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> "ReferencePath":
         """Chain of analytic segments (mappings as in `segments`, or Segment objects).
 
         speed: target speed (m/s) of segments without their own v_ref; speed_profile: mapping with
@@ -228,14 +233,14 @@ class ReferencePath:
         return self._segments
 
     # ----------------------------------------------------------------- evaluation
-    def _locate(self, s):
+    def _locate(self, s: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         s = np.asarray(s, dtype=float)
         if self._closed:
             laps = np.floor(s / self._length)
             return np.clip(s - laps * self._length, 0.0, self._length), laps
         return np.clip(s, 0.0, self._length), np.zeros_like(s)
 
-    def _hermite(self, r, f, df):
+    def _hermite(self, r: np.ndarray, f: np.ndarray, df: np.ndarray) -> np.ndarray:
         i = np.clip(np.searchsorted(self._s, r, side="right") - 1, 0, self._s.size - 2)
         h = self._s[i + 1] - self._s[i]
         t = (r - self._s[i]) / h
@@ -243,34 +248,34 @@ class ReferencePath:
         return ((2 * t3 - 3 * t2 + 1) * f[i] + (t3 - 2 * t2 + t) * h * df[i]
                 + (3 * t2 - 2 * t3) * f[i + 1] + (t3 - t2) * h * df[i + 1])
 
-    def position(self, s) -> np.ndarray:
+    def position(self, s: ArrayLike) -> np.ndarray:
         """Points on the path, shape s.shape + (2,), m."""
         r, _ = self._locate(s)
         return np.stack([self._hermite(r, self._x, self._cos), self._hermite(r, self._y, self._sin)], axis=-1)
 
-    def heading(self, s):
+    def heading(self, s: ArrayLike) -> float | np.ndarray:
         """Path heading psi_path(s), rad, continuous in s (not wrapped)."""
         r, laps = self._locate(s)
         out = self._hermite(r, self._psi, self._kappa) + laps * self._winding
         return float(out) if out.ndim == 0 else out
 
-    def curvature(self, s):
+    def curvature(self, s: ArrayLike) -> float | np.ndarray:
         """kappa(s), 1/m, > 0 turning left."""
         out = np.interp(self._locate(s)[0], self._s, self._kappa)
         return float(out) if out.ndim == 0 else out
 
-    def e_psi_ref_at(self, s):
+    def e_psi_ref_at(self, s: ArrayLike) -> float | np.ndarray:
         """Reference relative heading e_psi_ref(s), rad."""
         out = np.interp(self._locate(s)[0], self._s, self._e)
         return float(out) if out.ndim == 0 else out
 
-    def v_ref_at(self, s):
+    def v_ref_at(self, s: ArrayLike) -> float | np.ndarray:
         """Reference speed v_ref(s), m/s (ValueError if the path has none)."""
         if self._speed is None:
             raise ValueError("v_ref: this path has no speed reference")
         return self._speed(s)
 
-    def cartesian(self, s, d) -> np.ndarray:
+    def cartesian(self, s: ArrayLike, d: ArrayLike) -> np.ndarray:
         """Global point (x, y) in m at arc length s and lateral offset d (> 0 left)."""
         p = self.position(s)
         psi = np.asarray(self.heading(s))
@@ -278,7 +283,8 @@ class ReferencePath:
         return p + np.stack([-np.sin(psi) * d, np.cos(psi) * d], axis=-1)
 
     # ----------------------------------------------------------------- projection
-    def project(self, x: float, y: float, s_hint: float | None = None, window: float | None = None):
+    def project(self, x: float, y: float, s_hint: float | None = None,
+                window: float | None = None) -> tuple[float, float]:
         """Foot point of (x, y) on the path: (s in m, d in m, > 0 left).
 
         Without s_hint: nearest table node over the whole path, then a safeguarded Newton refinement
@@ -304,7 +310,7 @@ class ReferencePath:
         return float(s_out), float(d)
 
     def frenet_state(self, x: float, y: float, psi: float, s_hint: float | None = None,
-                     window: float | None = None):
+                     window: float | None = None) -> tuple[float, float, float]:
         """(s m, d m, e_psi rad in (-pi, pi]) of a body pose (x, y in m, heading psi in rad)."""
         psi = finite_number(psi, "psi")
         s, d = self.project(x, y, s_hint, window)

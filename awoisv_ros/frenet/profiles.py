@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..config_check import is_number
 
@@ -22,7 +23,7 @@ _RAMP_KEYS = {"from", "to", "shape"}
 _SINE_KEYS = {"amplitude", "periods", "phase_deg", "offset"}
 
 
-def finite_number(value, field: str, *, positive: bool = False, non_negative: bool = False) -> float:
+def finite_number(value: object, field: str, *, positive: bool = False, non_negative: bool = False) -> float:
     """float(value), or ValueError naming `field` if it is not a finite (positive) number (strict:
     a string or a bool is not a number)."""
     if not is_number(value):
@@ -48,7 +49,7 @@ class Profile:
     phase: float = 0.0        # sinusoid phase, rad
 
     @classmethod
-    def parse(cls, spec, field: str, unit_scale: float = 1.0) -> "Profile":
+    def parse(cls, spec: float | dict, field: str, unit_scale: float = 1.0) -> "Profile":
         """Parse a YAML value; `unit_scale` converts values to SI (pi/180 for degrees)."""
         if not isinstance(spec, dict):
             return cls("constant", finite_number(spec, field) * unit_scale)
@@ -78,7 +79,7 @@ class Profile:
         """Copy with every value multiplied by factor (phase and periods unchanged)."""
         return Profile(self.kind, self.a * factor, self.b * factor, self.periods, self.phase)
 
-    def __call__(self, u, length: float) -> np.ndarray:
+    def __call__(self, u: ArrayLike, length: float) -> np.ndarray:
         """Values at local arc lengths u (m) on a segment of the given length (m)."""
         t = np.asarray(u, dtype=float) / length
         if self.kind == "constant":

@@ -103,7 +103,7 @@ def available_scenarios() -> list[str]:
     return sorted({p.stem for d in scenario_dirs() for p in d.glob("*.yaml")})
 
 
-def resolve_scenario(name_or_path) -> Path:
+def resolve_scenario(name_or_path: str | Path) -> Path:
     """File of a scenario name ('case1') or an existing path."""
     candidate = Path(name_or_path)
     if candidate.suffix == ".yaml" or candidate.is_file():
@@ -117,7 +117,7 @@ def resolve_scenario(name_or_path) -> Path:
                      f"available: {available_scenarios()}")
 
 
-def load_scenario(name_or_path, speed: float | None = None) -> Scenario:
+def load_scenario(name_or_path: str | Path, speed: float | None = None) -> Scenario:
     """Load a scenario by name or path; `speed` (m/s) rescales every target speed so the peak equals
     it (for a constant-speed scenario such as case1 this replaces the speed)."""
     source = resolve_scenario(name_or_path)
@@ -150,7 +150,7 @@ def load_scenario(name_or_path, speed: float | None = None) -> Scenario:
         raise ConfigError(source, None, str(exc)) from None
 
 
-def _initial(spec, path: ReferencePath) -> InitialState:
+def _initial(spec: object, path: ReferencePath) -> InitialState:
     if not isinstance(spec, dict) or set(spec) - _INITIAL_KEYS:
         raise ValueError(f"initial: must be a mapping with keys {sorted(_INITIAL_KEYS)}, got {spec!r}")
     s = finite_number(spec.get("s", 0.0), "initial.s", non_negative=True)

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..kinematics import MotionMode
 from .profiles import Profile, finite_number
@@ -55,14 +56,14 @@ class Segment:
     mode: MotionMode | None = None
     name: str = ""
 
-    def curvature(self, u) -> np.ndarray:
+    def curvature(self, u: ArrayLike) -> np.ndarray:
         u = np.asarray(u, dtype=float)
         kappa = self.k0 + self.k1 * u
         if self.amp:
             kappa = kappa + self.amp * np.sin(self.omega * u + self.phase)
         return kappa
 
-    def heading_change(self, u) -> np.ndarray:
+    def heading_change(self, u: ArrayLike) -> np.ndarray:
         """Exact integral of kappa from 0 to u, rad."""
         u = np.asarray(u, dtype=float)
         dpsi = self.k0 * u + 0.5 * self.k1 * u * u
@@ -91,7 +92,7 @@ class SegmentSpan:
     segment: Segment
 
 
-def parse_segment(spec, index: int) -> Segment:
+def parse_segment(spec: dict, index: int) -> Segment:
     """Build a Segment from a mapping (see module docstring); ValueError names the bad field."""
     where = f"segments[{index}]"
     if not isinstance(spec, dict):
@@ -106,12 +107,12 @@ def parse_segment(spec, index: int) -> Segment:
     if unknown:
         raise ValueError(f"{where}: unknown key(s) {unknown}; allowed {sorted(_COMMON_KEYS | _TYPE_KEYS[kind])}")
 
-    def number(key, **kw):
+    def number(key: str, **kw: bool) -> float:
         if key not in spec:
             raise ValueError(f"{where}: missing key '{key}'")
         return finite_number(spec[key], f"{where}.{key}", **kw)
 
-    def one_of(a, b):
+    def one_of(a: str, b: str) -> str:
         if (a in spec) == (b in spec):
             raise ValueError(f"{where}: give exactly one of '{a}' or '{b}'")
         return a if a in spec else b
@@ -179,7 +180,7 @@ class SegmentTables:
     spans: tuple[SegmentSpan, ...]
 
 
-def sample_segments(segments: list[Segment], ds: float, start=(0.0, 0.0, 0.0),
+def sample_segments(segments: list[Segment], ds: float, start: tuple[float, float, float] = (0.0, 0.0, 0.0),
                     speed: float | None = None) -> SegmentTables:
     """Sample a chain at spacing <= ds (m) from start pose (x m, y m, psi rad).
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .profiles import finite_number
 
@@ -35,8 +36,9 @@ class SpeedProfile:
     closed: bool = False
 
     @classmethod
-    def from_limits(cls, s, v_limit, *, a_accel=None, a_decel=None, v_start=None, v_end=None,
-                    v_creep=0.0, closed=False) -> "SpeedProfile":
+    def from_limits(cls, s: ArrayLike, v_limit: ArrayLike, *, a_accel: float | None = None,
+                    a_decel: float | None = None, v_start: float | None = None, v_end: float | None = None,
+                    v_creep: float = 0.0, closed: bool = False) -> "SpeedProfile":
         """Acceleration-limited profile below v_limit(s) (m/s); v_start/v_end need a_accel/a_decel."""
         s = np.asarray(s, dtype=float)
         v2 = np.square(np.asarray(v_limit, dtype=float))
@@ -84,16 +86,16 @@ class SpeedProfile:
         tables on every call."""
         return np.array(self.s), np.square(self.v)
 
-    def _wrap(self, s) -> np.ndarray:
+    def _wrap(self, s: ArrayLike) -> np.ndarray:
         s = np.asarray(s, dtype=float)
         return np.mod(s, self.length) if self.closed else np.clip(s, 0.0, self.length)
 
-    def __call__(self, s):
+    def __call__(self, s: ArrayLike) -> float | np.ndarray:
         """v_ref(s) in m/s (closed paths wrap s, open paths clamp it to [0, L])."""
         out = np.sqrt(np.interp(self._wrap(s), *self._interp_table))
         return float(out) if out.ndim == 0 else out
 
-    def command(self, s):
+    def command(self, s: ArrayLike) -> float | np.ndarray:
         """Speed-loop set-point: max(v_ref, v_creep) before the end of an open path, v_ref after."""
         s = np.asarray(s, dtype=float)
         v = np.sqrt(np.interp(self._wrap(s), *self._interp_table))
@@ -107,7 +109,7 @@ class SpeedProfile:
         """d(v^2)/ds / 2 per grid interval (m/s^2), computed once (the tables are read-only)."""
         return 0.5 * np.diff(np.square(self.v)) / np.diff(self.s)
 
-    def acceleration(self, s):
+    def acceleration(self, s: ArrayLike) -> float | np.ndarray:
         """Feed-forward dv/dt = d(v^2)/ds / 2 in m/s^2 (piecewise constant per grid interval)."""
         slope = self._slope
         i = np.clip(np.searchsorted(self.s, self._wrap(s), side="right") - 1, 0, slope.size - 1)
@@ -129,7 +131,8 @@ class SpeedProfile:
         return float(np.sum(dt))
 
 
-def _passes(s, v2, a_accel, a_decel, v_start, v_end) -> np.ndarray:
+def _passes(s: np.ndarray, v2: np.ndarray, a_accel: float | None, a_decel: float | None, v_start: float | None,
+            v_end: float | None) -> np.ndarray:
     """Forward (acceleration) and backward (deceleration) envelopes on v^2, vectorised."""
     v2 = v2.copy()
     if a_accel is not None:

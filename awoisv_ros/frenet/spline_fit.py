@@ -10,6 +10,7 @@ import math
 import warnings
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .angles import wrap_angle
 from .profiles import finite_number
@@ -19,7 +20,7 @@ _GAUSS_U, _GAUSS_W = np.polynomial.legendre.leggauss(5)
 _DENSE_PER_DS = 4                 # dense parameter samples per output ds
 
 
-def clean_points(xy, closed: bool, dedupe: bool) -> np.ndarray:
+def clean_points(xy: ArrayLike, closed: bool, dedupe: bool) -> np.ndarray:
     """Validate (n, 2) points; drop a repeated closing point; handle consecutive duplicates."""
     pts = np.asarray(xy, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != 2:
@@ -55,7 +56,8 @@ def clean_points(xy, closed: bool, dedupe: bool) -> np.ndarray:
     return pts
 
 
-def fit_tables(xy, smoothing=None, closed: bool = False, ds: float = 0.05, dedupe: bool = False):
+def fit_tables(xy: ArrayLike, smoothing: float | None = None, closed: bool = False, ds: float = 0.05,
+               dedupe: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Return (s, x, y, psi, kappa) sampled at uniform spacing <= ds (m).
 
     smoothing: None or 0 interpolates the points; otherwise the expected RMS distance (m) of the

@@ -13,7 +13,7 @@ PATH_KEYS = frozenset({"segments", "ds", "start", "closed", "speed", "speed_prof
 SCENARIO_KEYS = frozenset({"name", "description", "initial", "stop", "speed_sweep", "controllers", "extends"})
 
 
-def read_mapping(path, _chain: tuple = ()) -> dict:
+def read_mapping(path: str | Path, _chain: tuple = ()) -> dict:
     """Top-level mapping of a YAML file with `extends` resolved; ValueError on any problem."""
     path = Path(path).resolve()
     if path in _chain:
