@@ -2,16 +2,18 @@
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def fiala_max_lateral_force(fz, mu, fx=0.0) -> np.ndarray:
+def fiala_max_lateral_force(fz: ArrayLike, mu: ArrayLike, fx: ArrayLike = 0.0) -> np.ndarray:
     """Friction-ellipse limit Fymax = sqrt((mu Fz)^2 - Fx^2) in N, 0 where Fx uses all the grip."""
     fz = np.asarray(fz, dtype=float)
     fx = np.asarray(fx, dtype=float)
     return np.sqrt(np.maximum((mu * np.maximum(fz, 0.0)) ** 2 - fx * fx, 0.0))
 
 
-def fiala_lateral_force(alpha, fz, cornering_stiffness, mu, fx=0.0) -> np.ndarray:
+def fiala_lateral_force(alpha: ArrayLike, fz: ArrayLike, cornering_stiffness: float, mu: float,
+                        fx: ArrayLike = 0.0) -> np.ndarray:
     """Lateral tire force Fy in N (tire frame, opposing the slip angle alpha in rad), vectorised.
 
     Fy = -C tan a + C^2/(3 Fymax) |tan a| tan a - C^3/(27 Fymax^2) tan^3 a   for |a| < a_sl,

@@ -11,9 +11,13 @@ kernel and the reference agree to 1e-9 on random states and inputs.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+if TYPE_CHECKING:
+    from .plant import TruthPlant
 
 # Indices into the constants array.
 (N_WHEELS, STEERING, LOAD_TRANSFER, COMBINED, FIALA, WEIGHT, INV_MASS, INV_INERTIA, WHEEL_RADIUS,
@@ -24,7 +28,7 @@ N_CONSTANTS = 36
 _BODY = 6
 
 
-def kernel_constants(plant) -> np.ndarray:
+def kernel_constants(plant: TruthPlant) -> np.ndarray:
     """The constants array of a TruthPlant (its true vehicle, config and tire model)."""
     cfg, tv, tire = plant.config, plant.true_vehicle, plant._tire_model
     c = np.zeros(N_CONSTANTS)
@@ -119,7 +123,8 @@ def _tire(kappa, alpha, fz, c):
 
 
 @njit(cache=True)
-def rhs(s, cmd, torque, c, px, py, axle_static, long_gain, lat_gain, fz_static, out):
+def rhs(s: np.ndarray, cmd: np.ndarray, torque: np.ndarray, c: np.ndarray, px: np.ndarray, py: np.ndarray,
+        axle_static: float, long_gain: float, lat_gain: float, fz_static: np.ndarray, out: np.ndarray) -> None:
     """State derivative of the truth plant into `out` (same layout as s)."""
     n = px.shape[0]
     o_omega, o_delta, o_kappa, o_tan = _BODY, _BODY + n, _BODY + 2 * n, _BODY + 3 * n
@@ -198,7 +203,9 @@ def rhs(s, cmd, torque, c, px, py, axle_static, long_gain, lat_gain, fz_static, 
 
 
 @njit(cache=True)
-def rk4_steps(s, cmd, torque, h, substeps, c, px, py, axle_static, long_gain, lat_gain, fz_static):
+def rk4_steps(s: np.ndarray, cmd: np.ndarray, torque: np.ndarray, h: float, substeps: int, c: np.ndarray,
+              px: np.ndarray, py: np.ndarray, axle_static: float, long_gain: float, lat_gain: float,
+              fz_static: np.ndarray) -> np.ndarray:
     """`substeps` RK4 steps of length h (s) from s with the commands held; the actual wheel
     angles are clipped to +-steer_max after each step (as TruthPlant.step). Returns a new array."""
     n = px.shape[0]

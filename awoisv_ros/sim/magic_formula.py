@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 class MagicFormulaTire:
@@ -30,7 +31,7 @@ class MagicFormulaTire:
                  lateral_shape: float, lateral_curvature: float, stiffness_peak_load: float,
                  mu_load_sensitivity: float, longitudinal_stiffness: float,
                  longitudinal_shape: float, longitudinal_curvature: float,
-                 combined_lateral: float, combined_longitudinal: float):
+                 combined_lateral: float, combined_longitudinal: float) -> None:
         for name, value in (("cornering_stiffness", cornering_stiffness), ("friction", friction),
                             ("fz_nominal", fz_nominal), ("lateral_shape", lateral_shape),
                             ("stiffness_peak_load", stiffness_peak_load),
@@ -54,16 +55,17 @@ class MagicFormulaTire:
         self._mu_b = friction * mu_load_sensitivity / fz_nominal
         self._mu_floor = 0.1 * friction
 
-    def cornering_stiffness(self, fz) -> np.ndarray:
+    def cornering_stiffness(self, fz: ArrayLike) -> np.ndarray:
         """K(Fz) in N/rad for loads fz in N (>= 0)."""
         u = np.maximum(fz, 0.0) * self._u_gain
         return self._k_gain * u / (1.0 + u * u)
 
-    def friction(self, fz) -> np.ndarray:
+    def friction(self, fz: ArrayLike) -> np.ndarray:
         """Peak friction coefficient mu(Fz)."""
         return np.maximum(self._mu_a - self._mu_b * np.asarray(fz, dtype=float), self._mu_floor)
 
-    def forces(self, kappa, alpha, fz, combined: bool = True):
+    def forces(self, kappa: ArrayLike, alpha: ArrayLike, fz: ArrayLike,
+               combined: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Fx, Fy, mu) in N, N, - for slip ratios kappa, slip angles alpha (rad), loads fz (N)."""
         fz = np.maximum(fz, 0.0)
         mu = self.friction(fz)
@@ -83,7 +85,7 @@ class MagicFormulaTire:
         return fx, fy, mu
 
 
-def friction_circle(fx, fy, limit):
+def friction_circle(fx: np.ndarray, fy: np.ndarray, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Scale (fx, fy) in N onto the circle of radius `limit` (N) where they lie outside it."""
     total = np.hypot(fx, fy)
     outside = total > limit

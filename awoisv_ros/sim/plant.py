@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import tire as fiala
 from ..vehicle import GRAVITY, VehicleParams
@@ -24,7 +25,7 @@ RHS_IMPLEMENTATIONS = ("numba", "python")  # compiled kernel (sim/fast_rhs.py), 
 DEFAULT_RHS = "numba"
 
 
-def _frozen(values) -> np.ndarray:
+def _frozen(values: ArrayLike) -> np.ndarray:
     array = np.array(values, dtype=float)
     array.setflags(write=False)
     return array
@@ -95,7 +96,8 @@ class TruthPlant:
     (the reference, `_rhs`); both integrate the same equations (agreement to 1e-9 is tested).
     """
 
-    def __init__(self, vehicle: VehicleParams, config: PlantConfig | None = None, rhs: str = DEFAULT_RHS):
+    def __init__(self, vehicle: VehicleParams, config: PlantConfig | None = None,
+                 rhs: str = DEFAULT_RHS) -> None:
         if not isinstance(vehicle, VehicleParams):
             raise ValueError("vehicle: must be a VehicleParams")
         config = PlantConfig.default() if config is None else config
@@ -164,7 +166,8 @@ class TruthPlant:
             self._kernel.rk4_steps(self._s, zeros, zeros, config.dt, 1, *self._kernel_args)
 
     # ------------------------------------------------------------------ public API
-    def reset(self, x=0.0, y=0.0, psi=0.0, vx=0.0, vy=0.0, r=0.0, delta=None, seed=None) -> PlantState:
+    def reset(self, x: float = 0.0, y: float = 0.0, psi: float = 0.0, vx: float = 0.0, vy: float = 0.0,
+              r: float = 0.0, delta: ArrayLike | None = None, seed: int | None = None) -> PlantState:
         """Place the plant in steady motion: body velocities vx, vy (m/s), r (rad/s), wheels at
         `delta` (rad, default 0) rolling without slip, tire slips and load transfer at their
         steady values for that motion. Re-seeds the noise generator (config.seed unless `seed`)."""
@@ -188,7 +191,7 @@ class TruthPlant:
         self._rng = np.random.default_rng(self.config.seed if seed is None else seed)
         return self.state
 
-    def step(self, delta_cmd, wheel_torque, duration: float) -> PlantState:
+    def step(self, delta_cmd: ArrayLike, wheel_torque: ArrayLike, duration: float) -> PlantState:
         """Advance by `duration` s with commands held: delta_cmd (2N,) rad (clipped to +-steer_max
         by the actuator), wheel_torque (2N,) N m (saturated at +-max_wheel_torque)."""
         cmd = self._check_vector(delta_cmd, "delta_cmd")
@@ -267,7 +270,7 @@ class TruthPlant:
         return self._weight
 
     # ------------------------------------------------------------------ model
-    def _check_vector(self, value, name) -> np.ndarray:
+    def _check_vector(self, value: ArrayLike, name: str) -> np.ndarray:
         try:
             array = np.array(value, dtype=float)
         except (TypeError, ValueError):
@@ -278,20 +281,20 @@ class TruthPlant:
             raise ValueError(f"{name}: must be finite")
         return array
 
-    def _tire_velocities(self, s, delta):
+    def _tire_velocities(self, s: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         vx, vy, r = s[3], s[4], s[5]
         v_wx = vx - r * self._py
         v_wy = vy + r * self._px
         c, sn = np.cos(delta), np.sin(delta)
         return v_wx * c + v_wy * sn, -v_wx * sn + v_wy * c
 
-    def _steer_rate(self, delta, cmd):
+    def _steer_rate(self, delta: np.ndarray, cmd: np.ndarray) -> np.ndarray:
         if not self.config.steering_actuators:
             return np.zeros(self._n)
         tv = self.true_vehicle
         return np.clip((cmd - delta) / tv.steer_time_constant, -tv.steer_rate_max, tv.steer_rate_max)
 
-    def _loads(self, ax, ay):
+    def _loads(self, ax: float, ay: float) -> np.ndarray:
         """Wheel loads Fz (N) for lagged body accelerations ax, ay (m/s^2)."""
         if not self.config.load_transfer:
             return self._fz_static
@@ -305,7 +308,8 @@ class TruthPlant:
             fz *= self._weight / fz.sum()
         return fz
 
-    def _tire(self, s, v_lon, v_lat, fz):
+    def _tire(self, s: np.ndarray, v_lon: np.ndarray, v_lat: np.ndarray,
+              fz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Tire-frame forces (Fx, Fy) in N from the transient slips in s."""
         cfg = self.config
         kappa = s[self._kappa]
@@ -325,14 +329,14 @@ class TruthPlant:
             fx, fy = mf.friction_circle(fx, fy, mu * fz)
         return fx, fy
 
-    def _rhs_compiled(self, s, cmd, torque):
+    def _rhs_compiled(self, s: ArrayLike, cmd: ArrayLike, torque: ArrayLike) -> np.ndarray:
         """The compiled kernel's state derivative (needs rhs="numba"); for the agreement test."""
         out = np.empty(self._size)
         self._kernel.rhs(np.asarray(s, dtype=float), np.asarray(cmd, dtype=float),
                          np.asarray(torque, dtype=float), *self._kernel_args, out)
         return out
 
-    def _rhs(self, s, cmd, torque):
+    def _rhs(self, s: np.ndarray, cmd: np.ndarray, torque: np.ndarray) -> np.ndarray:
         """State derivative, Python reference implementation (the equations of docs/plant.md)."""
         cfg, tv = self.config, self.true_vehicle
         vx, vy, r, psi = float(s[3]), float(s[4]), float(s[5]), float(s[2])

@@ -22,7 +22,7 @@ class SpeedRamp:
     accel_limit * duration per step; while the ramp limits, its slope is the feed-forward
     acceleration (m/s^2), 0 otherwise. A safe stop ramps to 0."""
 
-    def __init__(self, v0: float = 0.0):
+    def __init__(self, v0: float = 0.0) -> None:
         self.v_set = float(v0)
 
     def step(self, target: float, accel_limit: float, duration: float) -> tuple[float, float]:
@@ -55,7 +55,7 @@ class SpeedController:
     def __init__(self, vehicle: VehicleParams, kp: float = 4.0, ki: float = 4.0,
                  stop_speed: float = 0.02, stop_accel: float = 0.05, hold_speed: float = 0.3,
                  hold_damping: float | None = None, hold_deadband: float = 0.15,
-                 direction_speed: float = 0.3):
+                 direction_speed: float = 0.3) -> None:
         if not isinstance(vehicle, VehicleParams):
             raise ValueError("vehicle: must be a VehicleParams")
         if hold_damping is None:  # vehicle decelerates with a 0.3 s time constant
