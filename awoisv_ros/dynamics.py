@@ -9,9 +9,15 @@ belongs to the truth plant in awoisv_ros.sim, not to this control-oriented model
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .tire import fiala_lateral_force
+
+if TYPE_CHECKING:
+    from .vehicle import VehicleParams
 
 SLIP_SPEED_FLOOR = 0.1      # m/s, |v_lon| floor in the slip-angle ratio (keeps alpha finite at rest)
 HANDOVER_SPEED = (0.3, 1.0)  # m/s, below the first: kinematic limit; above the second: dynamics
@@ -19,7 +25,8 @@ KINEMATIC_TIME_CONSTANT = 0.05  # s, convergence of beta and r to the kinematic 
 MAX_KINEMATIC_CURVATURE = 10.0  # 1/m, bound on r/v in the kinematic limit (ICR near the CG)
 
 
-def _wheel_inputs(delta, vehicle, fx):
+def _wheel_inputs(delta: ArrayLike, vehicle: VehicleParams,
+                  fx: ArrayLike | None) -> tuple[np.ndarray, np.ndarray]:
     delta = np.asarray(delta, dtype=float)
     if delta.shape != (vehicle.n_wheels,):
         raise ValueError(f"delta must have shape ({vehicle.n_wheels},), got {delta.shape}")
@@ -33,7 +40,8 @@ def _wheel_inputs(delta, vehicle, fx):
     return delta, fx
 
 
-def tire_frame_velocities(vx, vy, r, delta, wheel_positions):
+def tire_frame_velocities(vx: float, vy: float, r: float, delta: ArrayLike,
+                          wheel_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per-wheel (v_lon, v_lat) in m/s in the tire frame for body velocities vx, vy (m/s), r (rad/s)."""
     x, y = wheel_positions[:, 0], wheel_positions[:, 1]
     v_wx = vx - r * y
@@ -42,7 +50,7 @@ def tire_frame_velocities(vx, vy, r, delta, wheel_positions):
     return v_wx * c + v_wy * s, -v_wx * s + v_wy * c
 
 
-def slip_angles(v_lon, v_lat):
+def slip_angles(v_lon: ArrayLike, v_lat: ArrayLike) -> np.ndarray:
     """Slip angle alpha = atan(v_lat / |v_lon|) in rad; |v_lon| floored at SLIP_SPEED_FLOOR.
 
     Using |v_lon| keeps the lateral force opposing the lateral sliding when the wheel rolls backwards.
@@ -50,7 +58,8 @@ def slip_angles(v_lon, v_lat):
     return np.arctan(v_lat / np.maximum(np.abs(v_lon), SLIP_SPEED_FLOOR))
 
 
-def body_forces(vx, vy, r, delta, vehicle, fx=None, fz=None):
+def body_forces(vx: float, vy: float, r: float, delta: ArrayLike, vehicle: VehicleParams,
+                fx: ArrayLike | None = None, fz: ArrayLike | None = None) -> tuple[float, float, float]:
     """Sum of tire forces in the body frame: (FX in N, FY in N, MZ in N m about the CG)."""
     delta, fx = _wheel_inputs(delta, vehicle, fx)
     pos = vehicle.wheel_positions
@@ -65,14 +74,15 @@ def body_forces(vx, vy, r, delta, vehicle, fx=None, fz=None):
     return float(f_bx.sum()), float(f_by.sum()), float(mz.sum())
 
 
-def vxvyr_rhs(state, delta, vehicle, fx=None) -> np.ndarray:
+def vxvyr_rhs(state: ArrayLike, delta: ArrayLike, vehicle: VehicleParams,
+              fx: ArrayLike | None = None) -> np.ndarray:
     """d/dt [vx, vy, r] of the body balance m(dvx - r vy) = FX, m(dvy + r vx) = FY, Iz dr = MZ."""
     vx, vy, r = _check_state(state)
     f_x, f_y, m_z = body_forces(vx, vy, r, delta, vehicle, fx)
     return np.array([f_x / vehicle.mass + r * vy, f_y / vehicle.mass - r * vx, m_z / vehicle.yaw_inertia])
 
 
-def kinematic_motion(delta, wheel_positions):
+def kinematic_motion(delta: ArrayLike, wheel_positions: np.ndarray) -> tuple[float, float]:
     """No-slip motion the wheel angles ask for: (beta_kin in rad, curvature r/v in 1/m).
 
     Solves the zero-lateral-slip conditions of all wheels, -vx sin d + vy cos d + r (x cos d + y sin d)
@@ -95,7 +105,7 @@ def kinematic_motion(delta, wheel_positions):
     return beta, curvature
 
 
-def handover_weight(v) -> float:
+def handover_weight(v: float) -> float:
     """Weight of the dynamic model (1) against the kinematic limit (0): smoothstep in |v| over
     HANDOVER_SPEED."""
     lo, hi = HANDOVER_SPEED
@@ -103,7 +113,8 @@ def handover_weight(v) -> float:
     return float(t * t * (3.0 - 2.0 * t))
 
 
-def vbr_rhs(state, delta, vehicle, Fx=None) -> np.ndarray:
+def vbr_rhs(state: ArrayLike, delta: ArrayLike, vehicle: VehicleParams,
+            Fx: ArrayLike | None = None) -> np.ndarray:
     """d/dt [v, beta, r] of the generalized v-beta-r model (SPEC.md clean form):
 
     dv/dt    = (1/m)     sum(Fx cos(d - b) - Fy sin(d - b))
@@ -132,7 +143,7 @@ def vbr_rhs(state, delta, vehicle, Fx=None) -> np.ndarray:
     return np.array([dv, w * dbeta_dyn + (1 - w) * dbeta_kin, w * dr_dyn + (1 - w) * dr_kin])
 
 
-def _check_state(state):
+def _check_state(state: ArrayLike) -> tuple[float, float, float]:
     state = np.asarray(state, dtype=float)
     if state.shape != (3,) or not np.all(np.isfinite(state)):
         raise ValueError(f"state must be 3 finite numbers, got {state!r}")

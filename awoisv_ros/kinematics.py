@@ -9,8 +9,13 @@ from __future__ import annotations
 
 import enum
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from .vehicle import VehicleParams
 
 HALF_PI = 0.5 * math.pi
 _SINGULAR_EPS = 1e-12  # |numerator|, |denominator| below this count as zero (dimensionless, m)
@@ -31,7 +36,8 @@ LONGITUDINAL_GROUP = frozenset({MotionMode.LoSDM, MotionMode.DSDM, MotionMode.Lo
 LATERAL_GROUP = frozenset({MotionMode.LaSDM, MotionMode.LaSM, MotionMode.PSM})
 
 
-def _check_inputs(theta_R, beta_R, name: str = "kinematics"):
+def _check_inputs(theta_R: ArrayLike, beta_R: ArrayLike,
+                  name: str = "kinematics") -> tuple[np.ndarray, np.ndarray]:
     theta = np.asarray(theta_R, dtype=float)
     beta = np.asarray(beta_R, dtype=float)
     if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(beta))):
@@ -41,7 +47,7 @@ def _check_inputs(theta_R, beta_R, name: str = "kinematics"):
     return theta, beta
 
 
-def _check_positions(wheel_positions) -> np.ndarray:
+def _check_positions(wheel_positions: ArrayLike) -> np.ndarray:
     pos = np.asarray(wheel_positions, dtype=float)
     if pos.ndim != 2 or pos.shape[1] != 2 or pos.shape[0] < 1:
         raise ValueError(f"wheel_positions must have shape (n_wheels, 2), got {pos.shape}")
@@ -84,7 +90,8 @@ def _angle_terms(trig, pos):
     return num, den
 
 
-def wheel_angles(theta_R, beta_R, wheel_positions, previous=None) -> np.ndarray:
+def wheel_angles(theta_R: ArrayLike, beta_R: ArrayLike, wheel_positions: ArrayLike,
+                 previous: ArrayLike | None = None) -> np.ndarray:
     """Wheel steering angles delta in rad, in (-pi/2, pi/2], shape (..., n_wheels).
 
     delta = arctan((x - B0) / (C0 - y)). Where the ICR lies on a wheel's lateral line (C0 = y) the
@@ -97,7 +104,7 @@ def wheel_angles(theta_R, beta_R, wheel_positions, previous=None) -> np.ndarray:
     return wheel_angles_unchecked(theta, beta, _check_positions(wheel_positions), previous)
 
 
-def _as_equal_shape(theta, beta):
+def _as_equal_shape(theta: ArrayLike, beta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """theta_R, beta_R as float arrays of one shape (broadcast only when the shapes differ)."""
     theta, beta = np.asarray(theta, dtype=float), np.asarray(beta, dtype=float)
     if theta.shape != beta.shape:
@@ -105,7 +112,8 @@ def _as_equal_shape(theta, beta):
     return theta, beta
 
 
-def wheel_angles_unchecked(theta, beta, pos, previous=None) -> np.ndarray:
+def wheel_angles_unchecked(theta: ArrayLike, beta: ArrayLike, pos: np.ndarray,
+                           previous: ArrayLike | None = None) -> np.ndarray:
     """`wheel_angles` without input validation, for hot loops that already validated."""
     num, den = _angle_terms(_trig(*_as_equal_shape(theta, beta)), pos)
     if previous is not None:   # shaped before the fast path: an incompatible `previous` fails every time
@@ -123,7 +131,7 @@ def wheel_angles_unchecked(theta, beta, pos, previous=None) -> np.ndarray:
     return np.where(on_line, lateral, delta)
 
 
-def wheel_angle_jacobian(theta_R, beta_R, wheel_positions) -> np.ndarray:
+def wheel_angle_jacobian(theta_R: ArrayLike, beta_R: ArrayLike, wheel_positions: ArrayLike) -> np.ndarray:
     """d(delta)/d(theta_R, beta_R), shape (..., n_wheels, 2), dimensionless.
 
     With n = x sin(t) + sin(b) cos(t), d = cos(b) cos(t) - y sin(t), delta = arctan(n / d):
@@ -135,7 +143,7 @@ def wheel_angle_jacobian(theta_R, beta_R, wheel_positions) -> np.ndarray:
     return wheel_angle_jacobian_unchecked(theta, beta, _check_positions(wheel_positions))
 
 
-def wheel_angle_jacobian_unchecked(theta, beta, pos) -> np.ndarray:
+def wheel_angle_jacobian_unchecked(theta: ArrayLike, beta: ArrayLike, pos: np.ndarray) -> np.ndarray:
     """`wheel_angle_jacobian` without input validation, for hot loops that already validated."""
     trig = _trig(*_as_equal_shape(theta, beta))
     num, den = _angle_terms(trig, pos)
@@ -150,7 +158,7 @@ def wheel_angle_jacobian_unchecked(theta, beta, pos) -> np.ndarray:
     return jac
 
 
-def motion_mode(theta_R: float, beta_R: float, vehicle) -> MotionMode:
+def motion_mode(theta_R: float, beta_R: float, vehicle: VehicleParams) -> MotionMode:
     """Motion mode of Table 1 for inputs (rad) and a VehicleParams (uses track and axle span).
 
     Boundaries: |C0| = M/2 exactly (ICR on a wheel line) is not LoSM (the LoSM set is open) and is

@@ -7,9 +7,11 @@ SMOOTHNESS_WINDOW samples (0.5 s at 50 Hz; the paper does not give W), averaged 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+from numpy.typing import ArrayLike
 
 SMOOTHNESS_WINDOW = 25  # samples
 SOLVED_STATUSES = ("solved", "solved_inaccurate")
@@ -18,7 +20,7 @@ CONTROLLER_DISPLAY = {"ltvmpc": "LTVMPC", "t-ltvmpc": "T-LTVMPC", "ft-ltvmpc": "
                       "cmpc": "C-MPC"}
 
 
-def sliding_std(signal, window: int = SMOOTHNESS_WINDOW) -> float:
+def sliding_std(signal: ArrayLike, window: int = SMOOTHNESS_WINDOW) -> float:
     """sigma_mov of Eq. 57: sqrt(mean over windows of the within-window variance); a signal
     shorter than the window is one window."""
     signal = np.asarray(signal, dtype=float)
@@ -28,20 +30,20 @@ def sliding_std(signal, window: int = SMOOTHNESS_WINDOW) -> float:
     return float(np.sqrt(np.mean(np.var(sliding_window_view(signal, window), axis=-1))))
 
 
-def input_smoothness(wheel_angles, window: int = SMOOTHNESS_WINDOW) -> float:
+def input_smoothness(wheel_angles: ArrayLike, window: int = SMOOTHNESS_WINDOW) -> float:
     """sigma_avg of Eq. 58 for wheel angles (n_samples, n_wheels) in rad."""
     angles = np.asarray(wheel_angles, dtype=float)
     return float(np.mean([sliding_std(angles[:, j], window) for j in range(angles.shape[1])]))
 
 
-def _stats(values, scale=1.0, prefix=""):
+def _stats(values: ArrayLike, scale: float = 1.0, prefix: str = "") -> dict[str, float]:
     a = np.abs(np.asarray(values, dtype=float)) * scale
     return {f"{prefix}max": float(a.max()), f"{prefix}median": float(np.median(a)),
             f"{prefix}rms": float(math.sqrt(np.mean(a * a)))}
 
 
-def compute_metrics(lateral_error_m, heading_error_rad, wheel_angles_rad, solve_time_s,
-                    iterations, statuses) -> dict:
+def compute_metrics(lateral_error_m: ArrayLike, heading_error_rad: ArrayLike, wheel_angles_rad: ArrayLike,
+                    solve_time_s: ArrayLike, iterations: ArrayLike, statuses: Iterable[object]) -> dict:
     """metrics.json dictionary from per-step arrays (equal length, one entry per control step)."""
     lateral = np.asarray(lateral_error_m, dtype=float)
     heading = np.asarray(heading_error_rad, dtype=float)

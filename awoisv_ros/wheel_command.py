@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import kinematics
 
@@ -47,7 +48,7 @@ class WheelCommandShaper:
     rate_limited: int = 0               # commands with an angle rate-limited
     held: int = 0                       # commands held at standstill
 
-    def prime(self, actual_angles) -> None:
+    def prime(self, actual_angles: ArrayLike) -> None:
         """The actuators' measured angles (rad): the rate limit's start for the first command."""
         self.actual = np.asarray(actual_angles, dtype=float)
 
