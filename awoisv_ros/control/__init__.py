@@ -2,12 +2,17 @@
 ltvmpc, t-ltvmpc, ft-ltvmpc, nmpc, cmpc behind the same `step(measured, reference) -> Command`."""
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..vehicle import VehicleParams
 from .config import CONTROLLER_NAMES, MpcConfig
 from .types import Command, MeasuredState, Reference, SolveStatus
 
+if TYPE_CHECKING:
+    from .contracts import Controller
 
-def make_controller(name: str, vehicle: VehicleParams, config: MpcConfig | None = None):
+
+def make_controller(name: str, vehicle: VehicleParams, config: MpcConfig | None = None) -> Controller:
     """Controller by name; raises ValueError for an unknown name."""
     from .ltvmpc import LtvMpc
     from .tube_mpc import FilteredTubeLtvMpc, TubeLtvMpc

@@ -14,10 +14,17 @@ heading: with beta ~ 0 the body stays aligned with its velocity (paper Case 2).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .layout import NU, NX
 from .ltvmpc import LtvMpc
+
+if TYPE_CHECKING:
+    from ..vehicle import VehicleParams
+    from .config import MpcConfig
 
 MIN_MODEL_SPEED = 0.5  # m/s, the model divides by v
 
@@ -25,13 +32,13 @@ MIN_MODEL_SPEED = 0.5  # m/s, the model divides by v
 class SingleTrackModel:
     """Linear single-track model with the FrenetModel `linearize` / `linearize_point` interface."""
 
-    def __init__(self, vehicle):
+    def __init__(self, vehicle: VehicleParams) -> None:
         self.vehicle = vehicle
         x = np.asarray(vehicle.axle_x)
         c2 = 2.0 * vehicle.cornering_stiffness
         self._sums = (c2 * x.size, c2 * x.sum(), c2 * (x * x).sum())
 
-    def matrices(self, v: float):
+    def matrices(self, v: float) -> tuple[np.ndarray, np.ndarray, float]:
         """Continuous (A, B, c(kappa) factor) at speed v (m/s)."""
         vehicle = self.vehicle
         v = float(np.sign(v) or 1.0) * max(abs(v), MIN_MODEL_SPEED)
@@ -46,19 +53,21 @@ class SingleTrackModel:
         b[3, 0], b[4, 0] = c1 / (m * v), c2 / iz
         return a, b, v
 
-    def f(self, x, u, kappa, v) -> np.ndarray:
+    def f(self, x: ArrayLike, u: ArrayLike, kappa: float, v: float) -> np.ndarray:
         a, b, v_model = self.matrices(v)
         drift = np.array([v_model, 0.0, -kappa * v_model, 0.0, 0.0])
         return a @ np.asarray(x, dtype=float) + b @ np.asarray(u, dtype=float) + drift
 
-    def linearize(self, x0, u0, kappa, v):
+    def linearize(self, x0: ArrayLike, u0: ArrayLike, kappa: ArrayLike,
+                  v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
         a, b, _ = self.matrices(v)
         f0 = np.array([self.f(x0, u0, k, v) for k in kappa])
         n = kappa.size
         return f0, np.broadcast_to(a, (n, NX, NX)).copy(), np.broadcast_to(b, (n, NX, NU)).copy()
 
-    def linearize_point(self, x0, u0, kappa: float, v: float):
+    def linearize_point(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
+                        v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f0 (NX,), A, B) at one point: `linearize` for a single curvature."""
         a, b, _ = self.matrices(v)
         return self.f(x0, u0, kappa, v), a, b
@@ -69,11 +78,11 @@ class ConventionalMpc(LtvMpc):
 
     name = "cmpc"
 
-    def __init__(self, vehicle, config=None):
+    def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None) -> None:
         super().__init__(vehicle, config, model=SingleTrackModel(vehicle))
 
-    def _input_box(self, limit):
+    def _input_box(self, limit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.array([-limit[0], 0.0]), np.array([limit[0], 0.0])
 
-    def _project(self, u) -> np.ndarray:
+    def _project(self, u: ArrayLike) -> np.ndarray:
         return super()._project(np.array([u[0], 0.0]))

@@ -8,11 +8,15 @@ ConventionalMpc (Controller); FrenetModel, the C-MPC single-track model (Predict
 """
 from __future__ import annotations
 
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .types import Command, MeasuredState, Reference
+
+if TYPE_CHECKING:
+    from .qp import QpSolution
 
 
 @runtime_checkable
@@ -36,13 +40,15 @@ class PredictionModel(Protocol):
     """Continuous-time model dx/dt = f(x, u; kappa, v) and its linearisation (the controllers
     discretise it by exact zero-order hold, discretization.zoh)."""
 
-    def f(self, x, u, kappa: float, v: float) -> np.ndarray:
+    def f(self, x: ArrayLike, u: ArrayLike, kappa: float, v: float) -> np.ndarray:
         """dx/dt (NX,)."""
 
-    def linearize(self, x0, u0, kappa, v):
+    def linearize(self, x0: ArrayLike, u0: ArrayLike, kappa: ArrayLike,
+                  v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f0 (n, NX), A (n, NX, NX), B (n, NX, NU)) for each stage curvature in kappa (n,)."""
 
-    def linearize_point(self, x0, u0, kappa: float, v: float):
+    def linearize_point(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
+                        v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f0 (NX,), A (NX, NX), B (NX, NU)) at one point."""
 
 
@@ -55,7 +61,7 @@ class QpBackend(Protocol):
     def update(self, **numbers) -> None:
         ...
 
-    def solve(self):
+    def solve(self) -> QpSolution:
         ...
 
 
@@ -68,5 +74,5 @@ class ErrorEstimator(Protocol):
     def reset(self) -> None:
         ...
 
-    def update(self, e: np.ndarray, a_e: np.ndarray, drive=None) -> np.ndarray:
+    def update(self, e: np.ndarray, a_e: np.ndarray, drive: np.ndarray | None = None) -> np.ndarray:
         ...

@@ -19,6 +19,7 @@ import math
 from collections import deque
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import kinematics
 
@@ -27,7 +28,7 @@ class DeadTimePredictor:
     """Inputs sent but not yet acting, and the actuated-input (lag) state estimate."""
 
     def __init__(self, delay_steps: int, actuator_model: str, control_period: float,
-                 time_constant: float, rate_max: float, wheel_positions: np.ndarray):
+                 time_constant: float, rate_max: float, wheel_positions: np.ndarray) -> None:
         self.delay_steps = int(delay_steps)
         self.lag = actuator_model == "lag"
         self.dt = control_period
@@ -61,7 +62,7 @@ class DeadTimePredictor:
             du *= self.rate_step / largest
         return u_a + du
 
-    def sent(self, command) -> None:
+    def sent(self, command: ArrayLike) -> None:
         """Record the command emitted this control period."""
         command = np.asarray(command, dtype=float).copy()
         self.in_transit.append(command)

@@ -8,10 +8,11 @@ T_mpc = 0.25 s).
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import expm
 
 
-def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(Ad, Bd, cd) for each step length in `dts` (s): shapes (k, nx, nx), (k, nx, nu), (k, nx)."""
     nx, nu = b.shape
     dts = np.atleast_1d(np.asarray(dts, dtype=float))

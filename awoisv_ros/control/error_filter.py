@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
+from numpy.typing import ArrayLike
 
 
 class IdentityEstimator:
@@ -18,14 +19,14 @@ class IdentityEstimator:
     def reset(self) -> None:
         pass
 
-    def update(self, e: np.ndarray, a_e: np.ndarray, drive=None) -> np.ndarray:
+    def update(self, e: np.ndarray, a_e: np.ndarray, drive: np.ndarray | None = None) -> np.ndarray:
         return e
 
 
 class FilteredError:
     """Kalman filter + hysteresis on the 5-element tube error [s, d, e_psi, beta, r]."""
 
-    def __init__(self, process_var, measurement_var, hysteresis):
+    def __init__(self, process_var: ArrayLike, measurement_var: ArrayLike, hysteresis: ArrayLike) -> None:
         self.kf = KalmanFilter(dim_x=5, dim_z=5)
         self.kf.H = np.eye(5)
         self.kf.Q = np.diag(np.asarray(process_var, dtype=float))
@@ -40,7 +41,7 @@ class FilteredError:
         self.kf.P = self._p0.copy()
         self.output = np.zeros(5)
 
-    def update(self, e: np.ndarray, a_e: np.ndarray, drive=None) -> np.ndarray:
+    def update(self, e: np.ndarray, a_e: np.ndarray, drive: ArrayLike | None = None) -> np.ndarray:
         """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
         (zero if None); returns e_hat (5,)."""
         self.kf.F = a_e

@@ -12,6 +12,7 @@ import math
 import time
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
@@ -20,13 +21,13 @@ from .delay import DeadTimePredictor, shift_reference
 from .discretization import zoh
 from .layout import BETA, E_PSI, NX, D, R, S
 from .prediction_model import FrenetModel
-from .qp import MpcQp, QpWeights
-from .types import Command, MeasuredState, SolveStatus, validate_inputs
+from .qp import MpcQp, QpSolution, QpWeights
+from .types import Command, MeasuredState, Reference, SolveStatus, validate_inputs
 
 _UNIT_S = np.eye(NX)[S]   # adds the arc length s0 back to QP states (which start at s = 0)
 
 
-def losm_theta_limit(beta_r, half_width: float):
+def losm_theta_limit(beta_r: ArrayLike, half_width: float) -> float | np.ndarray:
     """Largest |theta_R| (rad) keeping |C0| = |cot(theta_R) cos(beta_R)| >= half_width (m)."""
     return np.arctan(np.cos(beta_r) / half_width)
 
@@ -45,7 +46,7 @@ def losm_tangent(beta0: float, half_width: float) -> tuple[float, float]:
     return g - slope * beta0, slope
 
 
-def project_input(u, input_limit: float, half_width: float) -> np.ndarray:
+def project_input(u: ArrayLike, input_limit: float, half_width: float) -> np.ndarray:
     """Clip u = (theta_R, beta_R) into the input box |u| <= input_limit (rad) and the exact LoSM
     set |C0| >= half_width (m)."""
     beta_r = min(max(float(u[1]), -input_limit), input_limit)
@@ -61,7 +62,7 @@ class FallbackPlan:
     are used up the plan is exhausted for good: the safe stop latches until reset (a new run or
     a restart of the controller), so persistent solver trouble cannot alternate stop and drive."""
 
-    def __init__(self, max_steps: int):
+    def __init__(self, max_steps: int) -> None:
         self.max_steps = max_steps
         self.clear()
 
@@ -87,7 +88,7 @@ class FallbackPlan:
         return (f"solver: {solver_status}; {self.steps} degraded steps: safe stop latched until the "
                 "controller is reset (new run or restart)")
 
-    def next(self, control_period: float, mpc_period: float):
+    def next(self, control_period: float, mpc_period: float) -> tuple[np.ndarray, np.ndarray] | None:
         """(input, remaining predicted states) at the elapsed time, or None when exhausted."""
         self.clean_run = 0
         if self.u is None or self.exhausted:
@@ -105,7 +106,7 @@ class LtvMpc:
     name = "ltvmpc"
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
-                 model: FrenetModel | None = None):
+                 model: FrenetModel | None = None) -> None:
         self.vehicle = vehicle
         self.cfg = cfg = config or MpcConfig()
         self.n = cfg.horizon
@@ -151,14 +152,15 @@ class LtvMpc:
         """Constraint tightening of the nominal problem (tube variants): beta band, r, inputs, LoSM."""
         return dict(beta=0.0, r=0.0, u=np.zeros(2), theta=0.0)
 
-    def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
+    def _after_solve(self, x_init: np.ndarray, u_nominal: np.ndarray, ad_c: np.ndarray, bd_c: np.ndarray,
+                     cd_c: np.ndarray) -> None:
         """Called with the nominal input and the control-period discretisation."""
 
     def _tube_info(self):
         return None, None
 
     # ---- main step -------------------------------------------------------------------------------
-    def step(self, meas: MeasuredState, ref) -> Command:
+    def step(self, meas: MeasuredState, ref: Reference) -> Command:
         """One control step: measured state relative to the path and the reference over the
         horizon (kappa, e_psi_ref sampled at the N+1 MPC stages)."""
         t0 = time.perf_counter()
@@ -251,10 +253,11 @@ class LtvMpc:
         x[R] = w * x[R] + (1.0 - w) * v * math.tan(theta_r)
         return x
 
-    def _project(self, u) -> np.ndarray:
+    def _project(self, u: ArrayLike) -> np.ndarray:
         return project_input(u, self.cfg.input_limit, self._losm_h)
 
-    def _emit(self, u, status, sol, t0, reason, predicted) -> Command:
+    def _emit(self, u: np.ndarray, status: SolveStatus, sol: QpSolution, t0: float, reason: str,
+              predicted: np.ndarray | None) -> Command:
         delta = kinematics.wheel_angles_unchecked(u[0], u[1], self._wheel_pos, previous=self.wheel_angles)
         self.u_applied, self.wheel_angles = u, delta
         self.dead_time.sent(u)
@@ -263,7 +266,7 @@ class LtvMpc:
                        time.perf_counter() - t0, reason, False, sol.slack_max if sol.ok else 0.0,
                        predicted, e, e_fb)
 
-    def _safe_command(self, reason, status, t0, sol=None) -> Command:
+    def _safe_command(self, reason: str, status: SolveStatus, t0: float, sol: QpSolution | None = None) -> Command:
         """Hold the last wheel angles and ask for deceleration to standstill."""
         self.dead_time.sent(self.u_applied)
         return Command(float(self.u_applied[0]), float(self.u_applied[1]), self.wheel_angles.copy(),

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
@@ -36,7 +37,7 @@ from .config import MpcConfig
 from .layout import BETA, E_PSI, NU, NX, D, R, S
 from .ltvmpc import FallbackPlan, project_input
 from .prediction_model import NP, FrenetModel, frenet_rhs_expr
-from .types import Command, MeasuredState, SolveStatus, validate_inputs
+from .types import Command, MeasuredState, Reference, SolveStatus, validate_inputs
 
 COLLOCATION_DEGREE = 3
 IPOPT_MAX_ITER = 100
@@ -48,7 +49,7 @@ ROLLOUT_STEP = 0.02         # s, RK4 step of the cold-start rollout (h |lambda| 
 WARM_PUSH = 1e-6            # IPOPT warm-start bound pushes (primal, multipliers, slacks)
 
 
-def wheel_angle_expr(vehicle: VehicleParams, u):
+def wheel_angle_expr(vehicle: VehicleParams, u: ca.SX) -> ca.SX:
     """casadi wheel angles (n_wheels,) of u = [theta_R, beta_R]: atan2 of SPEC.md's ratio, equal
     to its arctan wherever the denominator is positive, which LoSM guarantees."""
     st, ct, sb, cb = ca.sin(u[0]), ca.cos(u[0]), ca.sin(u[1]), ca.cos(u[1])
@@ -99,7 +100,7 @@ class Nmpc:
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
                  model: FrenetModel | None = None, *, max_iter: int = IPOPT_MAX_ITER,
-                 max_time: float = IPOPT_MAX_TIME):
+                 max_time: float = IPOPT_MAX_TIME) -> None:
         if int(max_iter) != max_iter or max_iter < 1:
             raise ValueError(f"max_iter: integer >= 1 required, got {max_iter!r}")
         if not (math.isfinite(max_time) and max_time > 0):
@@ -154,7 +155,7 @@ class Nmpc:
 
         g, lo, hi = [], [], []
 
-        def add(expr, lo_val, hi_val):
+        def add(expr: ca.SX, lo_val: float, hi_val: float) -> None:
             g.append(expr)
             lo.append(np.full(expr.numel(), lo_val))
             hi.append(np.full(expr.numel(), hi_val))
@@ -218,7 +219,7 @@ class Nmpc:
         return None if self.plan.u is None else self.plan.u.copy()
 
     # ---- main step -------------------------------------------------------------------------------
-    def step(self, meas: MeasuredState, ref) -> Command:
+    def step(self, meas: MeasuredState, ref: Reference) -> Command:
         """One control step: measured state relative to the path and the reference over the
         horizon (kappa, e_psi_ref sampled at the N+1 MPC stages)."""
         t0 = time.perf_counter()
@@ -326,7 +327,7 @@ class Nmpc:
         pos, rate = self.vehicle.wheel_positions, self.cfg.steer_rate_max * self.cfg.mpc_period
         d_from = kinematics.wheel_angles(u_from[0], u_from[1], pos)
 
-        def within(t):
+        def within(t: float) -> bool:
             u = u_from + t * (u_to - u_from)
             return np.max(np.abs(kinematics.wheel_angles(u[0], u[1], pos) - d_from)) <= rate
 
@@ -364,10 +365,10 @@ class Nmpc:
         return z
 
     # ---- helpers ---------------------------------------------------------------------------------
-    def _project(self, u) -> np.ndarray:
+    def _project(self, u: ArrayLike) -> np.ndarray:
         return project_input(u, self.cfg.input_limit, self._losm_h)
 
-    def _safe_command(self, reason, status, t0, sol: NlpOutcome | None = None) -> Command:
+    def _safe_command(self, reason: str, status: SolveStatus, t0: float, sol: NlpOutcome | None = None) -> Command:
         """Hold the last wheel angles and ask for deceleration to standstill."""
         return Command(float(self.u_applied[0]), float(self.u_applied[1]), self.wheel_angles.copy(),
                        status, sol.iterations if sol else 0, sol.solve_time_s if sol else 0.0,

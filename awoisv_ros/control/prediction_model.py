@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import dynamics
 from ..vehicle import VehicleParams
@@ -28,14 +29,14 @@ NP = 3   # parameters: curvature (1/m), speed (m/s), hand-over weight (-)
 INPUT_NAMES = ("theta_R", "beta_R")
 
 
-def _fiala(alpha, fz, c, mu):
+def _fiala(alpha: ca.SX, fz: float, c: float, mu: float) -> ca.SX:
     fymax = mu * fz
     t = ca.tan(alpha)
     brush = -c * t + c**2 / (3 * fymax) * ca.fabs(t) * t - c**3 / (27 * fymax**2) * t**3
     return ca.if_else(ca.fabs(t) >= 3 * fymax / c, -fymax * ca.sign(alpha), brush)
 
 
-def frenet_rhs_expr(vehicle: VehicleParams, x, u, p):
+def frenet_rhs_expr(vehicle: VehicleParams, x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
     """casadi expression of the Frenet model right-hand side."""
     _, d, e_psi, beta, r = (x[i] for i in range(NX))
     theta_r, beta_r = u[0], u[1]
@@ -72,7 +73,7 @@ def frenet_rhs_expr(vehicle: VehicleParams, x, u, p):
 class FrenetModel:
     """Numeric and linearised Frenet model for one vehicle (casadi functions built once)."""
 
-    def __init__(self, vehicle: VehicleParams):
+    def __init__(self, vehicle: VehicleParams) -> None:
         self.vehicle = vehicle
         x = ca.SX.sym("x", NX)
         u = ca.SX.sym("u", NU)
@@ -104,22 +105,22 @@ class FrenetModel:
         self._rhs_buffer.set_res(0, memoryview(self._rhs_out))
         self._busy = False
 
-    def __getstate__(self):   # the buffer is a native object: rebuilt on unpickling / copying
+    def __getstate__(self) -> dict:   # the buffer is a native object: rebuilt on unpickling / copying
         return {k: v for k, v in self.__dict__.items()
                 if not k.startswith(("_point_", "_rhs_"))}
 
-    def __setstate__(self, state):
+    def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._bind_point_buffer()
 
     @staticmethod
-    def parameters(kappa, v) -> np.ndarray:
+    def parameters(kappa: ArrayLike, v: float) -> np.ndarray:
         """Parameter vector(s) [kappa, v, w] for curvature(s) kappa (1/m) and speed v (m/s)."""
         kappa = np.atleast_1d(np.asarray(kappa, dtype=float))
         w = dynamics.handover_weight(v)
         return np.vstack([kappa, np.full_like(kappa, v), np.full_like(kappa, w)])
 
-    def f(self, x, u, kappa, v) -> np.ndarray:
+    def f(self, x: ArrayLike, u: ArrayLike, kappa: float, v: float) -> np.ndarray:
         """dx/dt (NX,) at state x, input u, curvature kappa (1/m) and speed v (m/s), as a new array."""
         self._enter()
         try:
@@ -132,7 +133,8 @@ class FrenetModel:
         finally:
             self._busy = False
 
-    def linearize_point(self, x0, u0, kappa: float, v: float):
+    def linearize_point(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
+                        v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Continuous-time (f0 (NX,), A (NX, NX), B (NX, NU)) at one point (x0, u0), curvature kappa
         (1/m) and speed v (m/s): the values of `linearize` for a single stage, as new arrays."""
         self._enter()
@@ -155,7 +157,8 @@ class FrenetModel:
                                "per model; build a FrenetModel per thread)")
         self._busy = True
 
-    def linearize(self, x0, u0, kappa, v):
+    def linearize(self, x0: ArrayLike, u0: ArrayLike, kappa: ArrayLike,
+                  v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Continuous-time (f0, A, B) at (x0, u0) for each stage curvature in `kappa` (n,).
 
         x0: (n, NX) or (NX,), u0: (n, NU) or (NU,). Returns f0 (n, NX), A (n, NX, NX), B (n, NX, NU).

@@ -27,10 +27,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from .layout import BETA, E_PSI, NU, NX, D, R
 
@@ -64,13 +66,13 @@ class QpSolution:
 class _EntryTable:
     """COO entries collected group by group, mapped to positions in the CSC data array."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.rows: list[np.ndarray] = []
         self.cols: list[np.ndarray] = []
         self.vals: list[np.ndarray] = []
         self.count = 0
 
-    def add(self, rows, cols, vals) -> slice:
+    def add(self, rows: ArrayLike, cols: ArrayLike, vals: ArrayLike) -> slice:
         rows, cols = np.asarray(rows).ravel(), np.asarray(cols).ravel()
         vals = np.broadcast_to(np.asarray(vals, dtype=float), rows.shape).ravel()
         self.rows.append(rows)
@@ -80,7 +82,7 @@ class _EntryTable:
         self.count += rows.size
         return slice(start, self.count)
 
-    def to_csc(self, shape):
+    def to_csc(self, shape: tuple[int, int]) -> tuple[sp.csc_matrix, np.ndarray]:
         """(CSC matrix, position of each entry in its data array)."""
         rows, cols = np.concatenate(self.rows), np.concatenate(self.cols)
         ids = np.arange(1, self.count + 1, dtype=float)
@@ -99,14 +101,15 @@ class OsqpBackend:
 
     name = "osqp"
 
-    def __init__(self, p_mat, q, a_mat, lo, hi, settings: dict):
+    def __init__(self, p_mat: sp.csc_matrix, q: np.ndarray, a_mat: sp.csc_matrix, lo: np.ndarray, hi: np.ndarray,
+                 settings: dict) -> None:
         self.solver = osqp.OSQP()
         self.solver.setup(p_mat, q, a_mat, lo, hi, **settings)
 
-    def update(self, q, lo, hi, a_values) -> None:
+    def update(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, a_values: np.ndarray) -> None:
         self.solver.update(q=q, l=lo, u=hi, Ax=a_values)
 
-    def solve(self):
+    def solve(self) -> tuple[Any, np.ndarray | None]:
         """(info with status, iter, prim_res, dual_res; primal solution or None)."""
         result = self.solver.solve(raise_error=False)
         return result.info, result.x
@@ -118,17 +121,18 @@ class OsqpDirectBackend(OsqpBackend):
 
     name = "osqp-direct"
 
-    def __init__(self, p_mat, q, a_mat, lo, hi, settings: dict):
+    def __init__(self, p_mat: sp.csc_matrix, q: np.ndarray, a_mat: sp.csc_matrix, lo: np.ndarray, hi: np.ndarray,
+                 settings: dict) -> None:
         super().__init__(p_mat, q, a_mat, lo, hi, settings)
         self._ext = getattr(self.solver, "_solver", None)
 
-    def update(self, q, lo, hi, a_values) -> None:
+    def update(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, a_values: np.ndarray) -> None:
         if self._ext is None:
             return super().update(q, lo, hi, a_values)
         self._ext.update_data_vec(q=q, l=lo, u=hi)
         self._ext.update_data_mat(P_x=None, P_i=None, A_x=a_values, A_i=None)
 
-    def solve(self):
+    def solve(self) -> tuple[Any, np.ndarray | None]:
         if self._ext is None:
             return super().solve()
         self._ext.solve()
@@ -143,7 +147,7 @@ class MpcQp:
     `backend`: a name in BACKENDS (osqp-direct, the default, or osqp, the public-API reference)."""
 
     def __init__(self, horizon: int, n_wheels: int, weights: QpWeights, osqp_settings: dict,
-                 accept_residual: float = 0.0, backend: str = OsqpDirectBackend.name):
+                 accept_residual: float = 0.0, backend: str = OsqpDirectBackend.name) -> None:
         n = self.n = int(horizon)
         self.n_wheels = n_wheels
         self.accept_residual = accept_residual
@@ -184,7 +188,7 @@ class MpcQp:
         row = 0
         lo, hi = [], []
 
-        def bounds(count, lo_val=0.0, hi_val=0.0):
+        def bounds(count: int, lo_val: float = 0.0, hi_val: float = 0.0) -> None:
             lo.append(np.full(count, lo_val))
             hi.append(np.full(count, hi_val))
 
@@ -290,9 +294,10 @@ class MpcQp:
         }
 
     # ---- per-step update -----------------------------------------------------------------------
-    def update(self, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_band, r_max,
-               terminal_halfwidth, losm_a, losm_a_first, losm_b, c_delta, u_prev, rate_bound,
-               rate_bound_first) -> None:
+    def update(self, *, x_init: np.ndarray, ad: np.ndarray, bd: np.ndarray, c: np.ndarray, x_ref: np.ndarray,
+               u_ref: np.ndarray, u_lo: np.ndarray, u_hi: np.ndarray, beta_band: float, r_max: float,
+               terminal_halfwidth: tuple[float, float], losm_a: float, losm_a_first: float, losm_b: float,
+               c_delta: np.ndarray, u_prev: np.ndarray, rate_bound: float, rate_bound_first: float) -> None:
         """Write this step's numbers. x_init (NX,); ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
         x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,); beta_band, r_max scalars (tightened);
         terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a + losm_b beta (beta rows sign-mirrored);

@@ -26,6 +26,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import solve_discrete_are
 
 from ..vehicle import VehicleParams
@@ -44,7 +45,8 @@ def integrator_decay(dt: float, leak_time: float) -> float:
     return 1.0 - dt / leak_time if leak_time > 0 else 1.0
 
 
-def error_model(model: FrenetModel, speed: float, dt: float, leak_time: float = 0.0):
+def error_model(model: FrenetModel, speed: float, dt: float,
+                leak_time: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(Ad (7, 7), Bd (7, 2)) of the straight-driving linearisation at `speed` (m/s) for a step
     dt (s), with the integrators z+ = decay z + dt [e_d, e_psi] appended (leak_time in s)."""
     f0, a, b = model.linearize(np.zeros(5), np.zeros(2), 0.0, speed)
@@ -62,7 +64,7 @@ def active_states(k: np.ndarray) -> list:
     return SUB + [i for i in Z if np.any(k[:, i])]
 
 
-def spectral_radius(ad, bd, k) -> float:
+def spectral_radius(ad: np.ndarray, bd: np.ndarray, k: np.ndarray) -> float:
     """Spectral radius of (A + B K) on the active error states."""
     idx = active_states(k)
     return float(np.max(np.abs(np.linalg.eigvals((ad + bd @ k)[np.ix_(idx, idx)]))))
@@ -175,7 +177,8 @@ class TubeTable:
 DEFAULT_SPEEDS = (-5.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0)
 
 
-def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance, speeds=DEFAULT_SPEEDS) -> TubeTable:
+def synthesize(vehicle: VehicleParams, cfg: MpcConfig, disturbance: ArrayLike,
+               speeds: ArrayLike = DEFAULT_SPEEDS) -> TubeTable:
     """Offline: K(v) and the RPI box at each speed for a per-step disturbance box on
     [d, e_psi, beta, r] (units m, rad, rad, rad/s)."""
     model = FrenetModel(vehicle)

@@ -58,7 +58,7 @@ class TubeLtvMpc(LtvMpc):
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
                  model: FrenetModel | None = None, tube: TubeTable | None = None,
-                 estimator: ErrorEstimator | None = None):
+                 estimator: ErrorEstimator | None = None) -> None:
         self.estimator = estimator or IdentityEstimator()
         super().__init__(vehicle, config, model)
         self.tube = tube or load_tube_table(vehicle, self.cfg)
@@ -132,7 +132,8 @@ class TubeLtvMpc(LtvMpc):
         the model and the steering-rate rows."""
         return self.u_bar
 
-    def _after_solve(self, x_init, u_nominal, ad_c, bd_c, cd_c) -> None:
+    def _after_solve(self, x_init: np.ndarray, u_nominal: np.ndarray, ad_c: np.ndarray, bd_c: np.ndarray,
+                     cd_c: np.ndarray) -> None:
         self.u_bar = np.asarray(u_nominal, dtype=float).copy()
         self._a_e_next, self._bd_c = self._keep @ (ad_c + bd_c @ self.gain[:, :5]), bd_c
         self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
@@ -147,7 +148,7 @@ class FilteredTubeLtvMpc(TubeLtvMpc):
     name = "ft-ltvmpc"
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
-                 model: FrenetModel | None = None, tube: TubeTable | None = None):
+                 model: FrenetModel | None = None, tube: TubeTable | None = None) -> None:
         cfg = config or MpcConfig()
         super().__init__(vehicle, cfg, model, tube, FilteredError(
             cfg.kalman_process_var, cfg.kalman_measurement_var, cfg.hysteresis))

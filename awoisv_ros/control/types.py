@@ -4,8 +4,12 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .config import MpcConfig
 
 
 @dataclass(frozen=True)
@@ -65,7 +69,7 @@ class Command:
         return self.status in (SolveStatus.SOLVED, SolveStatus.SOLVED_INACCURATE)
 
 
-def validate_inputs(meas, ref, horizon: int, cfg) -> str:
+def validate_inputs(meas: MeasuredState, ref: Reference, horizon: int, cfg: MpcConfig) -> str:
     """Reason why (meas, ref) cannot be used, or '' when they are fine."""
     if not isinstance(meas, MeasuredState):
         return f"measured state must be a MeasuredState, got {type(meas).__name__}"
