@@ -14,11 +14,16 @@ import numbers
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import resources
+from typing import TYPE_CHECKING
 
 import can
 import cantools
 import numpy as np
 from crccheck.crc import Crc8Base, Crc8SaeJ1850
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    from .secoc import SecOc
 
 DB = cantools.database.load_string(
     resources.files(__package__).joinpath("awoisv.dbc").read_text(encoding="ascii"),
@@ -69,7 +74,7 @@ _COUNT_MAX = 255  # EcuStatus rejection/timeout counts saturate here
 CHECKSUM_BYTE = FRAME_LENGTH - 1
 
 
-def _check_checksum_layout(db) -> None:
+def _check_checksum_layout(db: cantools.database.can.Database) -> None:
     """Every frame must carry Checksum as its last byte (frame_checksum and the encoder rely on it)."""
     for message in db.messages:
         sig = message.get_signal_by_name("Checksum")
@@ -205,7 +210,7 @@ def _wheel_label(index: int) -> str:
     return f"axle {index // 2 + 1} {'left' if index % 2 == 0 else 'right'}"
 
 
-def _as_vector(field: str, values, length: int | None = None) -> np.ndarray:
+def _as_vector(field: str, values: ArrayLike, length: int | None = None) -> np.ndarray:
     """Copy of values as a 1-D float array, of the given length if one is given."""
     try:
         vec = np.array(values, dtype=float, ndmin=1)
@@ -253,7 +258,7 @@ def _angles_to_deg(field: str, angles: np.ndarray, limit_rad: float) -> np.ndarr
     return np.clip(np.degrees(angles), -limit_deg, limit_deg)
 
 
-def _scalar_in_signal_range(field: str, value, signal, unit: str) -> float:
+def _scalar_in_signal_range(field: str, value: float, signal: cantools.database.can.Signal, unit: str) -> float:
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -265,13 +270,13 @@ def _scalar_in_signal_range(field: str, value, signal, unit: str) -> float:
     return x
 
 
-def _check_count(field: str, value) -> int:
+def _check_count(field: str, value: int) -> int:
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
         raise ValueError(f"{field}: expected a non-negative integer, got {value!r}")
     return min(int(value), _COUNT_MAX)
 
 
-def check_n_axles(n_axles) -> int:
+def check_n_axles(n_axles: int) -> int:
     """Validate an axle count (1..8) and return it as int."""
     if isinstance(n_axles, bool) or not isinstance(n_axles, numbers.Integral):
         raise ValueError(f"n_axles: expected an integer, got {n_axles!r}")
@@ -280,7 +285,7 @@ def check_n_axles(n_axles) -> int:
     return int(n_axles)
 
 
-def check_max_steer(max_steer_rad) -> float:
+def check_max_steer(max_steer_rad: float) -> float:
     """Validate a steering limit [rad]: finite, > 0 and within the DBC angle range."""
     try:
         x = float(max_steer_rad)
@@ -294,7 +299,7 @@ def check_max_steer(max_steer_rad) -> float:
 
 
 def clamp_wheel_angles(
-    wheel_angles, max_steer_rad: float = DEFAULT_MAX_STEER_RAD
+    wheel_angles: ArrayLike, max_steer_rad: float = DEFAULT_MAX_STEER_RAD
 ) -> tuple[np.ndarray, bool]:
     """Clamp wheel angles [rad] to +-max_steer_rad.
 
@@ -308,7 +313,7 @@ def clamp_wheel_angles(
     return clamped, bool(np.any(clamped != angles))
 
 
-def signal_values_in_range(spec, signals: dict) -> None:
+def signal_values_in_range(spec: cantools.database.can.Message, signals: dict) -> None:
     for sig in spec.signals:
         value = signals[sig.name]
         half_lsb = 0.5 * sig.scale
@@ -421,8 +426,8 @@ class AwoisvCodec:
     """
 
     def __init__(
-        self, n_axles: int = 4, max_steer_rad: float = DEFAULT_MAX_STEER_RAD, security=None
-    ):
+        self, n_axles: int = 4, max_steer_rad: float = DEFAULT_MAX_STEER_RAD, security: SecOc | None = None
+    ) -> None:
         self.n_axles = check_n_axles(n_axles)
         self.max_steer_rad = check_max_steer(max_steer_rad)
         self.security = security
@@ -432,7 +437,7 @@ class AwoisvCodec:
         """Counter value the next frame with this ID will carry (0..15)."""
         return self._counters.get(frame_id, 0)
 
-    def _frame(self, spec, signals: dict) -> can.Message:
+    def _frame(self, spec: cantools.database.can.Message, signals: dict) -> can.Message:
         frame_id = spec.frame_id
         if self.security is not None and frame_id in COMMAND_IDS:
             return can.Message(
@@ -452,7 +457,7 @@ class AwoisvCodec:
             arbitration_id=frame_id, is_extended_id=False, dlc=FRAME_LENGTH, data=data
         )
 
-    def _steer_signals(self, wheel_angles) -> list[dict]:
+    def _steer_signals(self, wheel_angles: ArrayLike) -> list[dict]:
         angles = _as_vector("wheel_angles", wheel_angles, 2 * self.n_axles)
         deg = _angles_to_deg("wheel_angles", angles, self.max_steer_rad).tolist()
         return [
@@ -460,7 +465,7 @@ class AwoisvCodec:
         ]
 
     @staticmethod
-    def _drive_signals(speed_mps, accel_limit_mps2, drive_enable, safe_stop) -> dict:
+    def _drive_signals(speed_mps: float, accel_limit_mps2: float, drive_enable: bool, safe_stop: bool) -> dict:
         return {
             "SpeedRef": _scalar_in_signal_range("speed_mps", speed_mps, _SPEED_SIGNAL, "m/s"),
             "AccelLimit": _scalar_in_signal_range(
@@ -470,7 +475,7 @@ class AwoisvCodec:
             "SafeStopReq": int(bool(safe_stop)),
         }
 
-    def encode_steering(self, wheel_angles) -> list[can.Message]:
+    def encode_steering(self, wheel_angles: ArrayLike) -> list[can.Message]:
         """SteerCmd_Axle1..N frames for 2N wheel angles [rad] within +-max_steer_rad."""
         return [
             self._frame(_STEER_CMD[k], s) for k, s in enumerate(self._steer_signals(wheel_angles))
@@ -490,7 +495,7 @@ class AwoisvCodec:
 
     def encode_cycle(
         self,
-        wheel_angles,
+        wheel_angles: ArrayLike,
         speed_mps: float,
         accel_limit_mps2: float,
         drive_enable: bool = True,
@@ -505,7 +510,7 @@ class AwoisvCodec:
 
     def encode_feedback(
         self,
-        wheel_angles,
+        wheel_angles: ArrayLike,
         faults: Sequence[bool] | None = None,
         at_target: Sequence[bool] | None = None,
     ) -> list[can.Message]:

@@ -62,7 +62,7 @@ def _check_layout() -> None:
 _check_layout()
 
 
-def load_key(path) -> bytes:
+def load_key(path: str | Path) -> bytes:
     """Read an AES-128 key file: one line of 32 hex digits. ValueError names the file."""
     path = Path(path)
     try:
@@ -81,7 +81,7 @@ def load_key(path) -> bytes:
     return key
 
 
-def write_key_file(path) -> Path:
+def write_key_file(path: str | Path) -> Path:
     """Write a fresh random key file (mode 0600) and return its path."""
     path = Path(path)
     path.touch(mode=0o600, exist_ok=False)
@@ -89,7 +89,7 @@ def write_key_file(path) -> Path:
     return path
 
 
-def security_from_params(mode: str, key_file: str):
+def security_from_params(mode: str, key_file: str) -> SecOc | None:
     """SecOc for can_security 'secoc' (key from key_file), None for 'none'; ValueError otherwise."""
     if mode == "none":
         return None
@@ -103,7 +103,7 @@ def security_from_params(mode: str, key_file: str):
 class SecOc:
     """AES-128-CMAC authenticator of one session: next FV to send and last FV accepted, per ID."""
 
-    def __init__(self, key: bytes):
+    def __init__(self, key: bytes) -> None:
         if not isinstance(key, bytes | bytearray) or len(key) != KEY_BYTES:
             raise ValueError(f"key: expected {KEY_BYTES} bytes (AES-128)")
         self._cipher = algorithms.AES(bytes(key))
@@ -165,7 +165,7 @@ class SecOc:
         return signals, fv
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """`python -m msg_bridge.secoc keygen FILE`: write a new random key file (mode 0600)."""
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 2 or argv[0] != "keygen":
