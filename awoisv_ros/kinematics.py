@@ -69,7 +69,7 @@ def icr(theta_R: float, beta_R: float) -> tuple[float, float]:
     return -cot * sb, cot * cb
 
 
-def _trig(theta, beta):
+def _trig(theta: np.ndarray, beta: np.ndarray) -> tuple[float | np.ndarray, ...]:
     """sin/cos of theta_R and beta_R, shaped to broadcast against the wheels' axis: Python floats
     for scalar inputs (the controller's and wheel_angles' per-cycle call: no 0-d array
     overhead; with this numpy build math.sin/cos give numpy's values bit for bit, elsewhere
@@ -80,7 +80,7 @@ def _trig(theta, beta):
     return np.sin(theta)[..., None], np.cos(theta)[..., None], np.sin(beta)[..., None], np.cos(beta)[..., None]
 
 
-def _angle_terms(trig, pos):
+def _angle_terms(trig: tuple[float | np.ndarray, ...], pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Numerator and denominator of tan(delta), both scaled by cos(theta_R) > 0; shape (..., n).
     trig: _trig(theta_R, beta_R)."""
     st, ct, sb, cb = trig

@@ -64,7 +64,7 @@ def _check_udp_group(channel: str) -> None:
 
 
 def open_bus(
-    interface: str, channel: str | None = None, bitrate: int = DEFAULT_BITRATE, **kw
+    interface: str, channel: str | None = None, bitrate: int = DEFAULT_BITRATE, **kw: object
 ) -> can.BusABC:
     """Open a python-can bus; bitrate in bit/s (nominal: socketcan takes it from `ip link`).
 

@@ -145,7 +145,7 @@ class MpcConfig:
         return cls(**data)
 
     @classmethod
-    def from_yaml(cls, path: str | Path | None = None, **overrides) -> "MpcConfig":
+    def from_yaml(cls, path: str | Path | None = None, **overrides: object) -> "MpcConfig":
         """Read the `mpc_solver.ros__parameters` block (or a bare mapping); overrides win.
         None: the default controller file (config/mpc.yaml, see resources.py)."""
         path = Path(path) if path is not None else default_mpc_file()
@@ -163,7 +163,7 @@ class MpcConfig:
         except ConfigError as exc:
             raise exc.in_file(path) from None
 
-    def replace(self, **changes) -> "MpcConfig":
+    def replace(self, **changes: object) -> "MpcConfig":
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
         return MpcConfig(**values)

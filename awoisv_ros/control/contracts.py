@@ -58,7 +58,7 @@ class QpBackend(Protocol):
     by `update` (keywords: see MpcQp.update), solved by `solve` into a QpSolution (status, ok,
     iterations, solve time in s, predicted states (N+1, NX), inputs (N, NU), slack)."""
 
-    def update(self, **numbers) -> None:
+    def update(self, **numbers: np.ndarray | float) -> None:
         ...
 
     def solve(self) -> QpSolution:

@@ -156,7 +156,7 @@ class LtvMpc:
                      cd_c: np.ndarray) -> None:
         """Called with the nominal input and the control-period discretisation."""
 
-    def _tube_info(self):
+    def _tube_info(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         return None, None
 
     # ---- main step -------------------------------------------------------------------------------

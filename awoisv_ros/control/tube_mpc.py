@@ -138,7 +138,7 @@ class TubeLtvMpc(LtvMpc):
         self._a_e_next, self._bd_c = self._keep @ (ad_c + bd_c @ self.gain[:, :5]), bd_c
         self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
 
-    def _tube_info(self):
+    def _tube_info(self) -> tuple[np.ndarray, np.ndarray]:
         return self._e.copy(), self._e_fb.copy()
 
 

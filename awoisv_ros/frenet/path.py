@@ -316,7 +316,7 @@ class ReferencePath:
         s, d = self.project(x, y, s_hint, window)
         return s, d, wrap_angle(psi - self._frame(s)[2])
 
-    def _frame(self, s: float):
+    def _frame(self, s: float) -> tuple[float, float, float, float]:
         """(x m, y m, psi rad unwrapped, kappa 1/m) at one arc length: the formulas of position,
         heading and curvature evaluated on floats (the projection calls this about ten times
         per sample; numpy's per-call overhead would dominate)."""
@@ -339,7 +339,7 @@ class ReferencePath:
         kappa = kappa_t[i] + t * (kappa_t[i + 1] - kappa_t[i])
         return x, y, psi, kappa
 
-    def _window_nodes(self, a: float, b: float):
+    def _window_nodes(self, a: float, b: float) -> tuple[np.ndarray, slice | np.ndarray]:
         """Unwrapped arc lengths and table indices (a slice on open paths) of the nodes bracketing
         [a, b]."""
         s = self._s
@@ -377,7 +377,8 @@ class ReferencePath:
         if not self._closed:
             lo, hi = max(lo, 0.0), min(hi, self._length)
 
-        def slope(s):  # (p - q) . t, its derivative 1 - kappa d, and the squared distance
+        # (p - q) . t, its derivative 1 - kappa d, and the squared distance
+        def slope(s: float) -> tuple[float, float, float]:
             px, py, psi, kappa = self._frame(s)
             c, sn = math.cos(psi), math.sin(psi)
             ex, ey = px - qx, py - qy

@@ -125,6 +125,6 @@ class PlantConfig:
         except ConfigError as exc:
             raise exc.in_file(path) from None
 
-    def with_changes(self, **changes) -> "PlantConfig":
+    def with_changes(self, **changes: object) -> "PlantConfig":
         """Copy with some fields replaced (validated again)."""
         return replace(self, **changes)
