@@ -43,6 +43,7 @@ from . import faults, qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .params import Param, config_path, declare, one_of, positive
 from .runtime import main_for
+from .sample_log import SampleLog
 from .watchdog import DropCounter, FreshnessWatchdog
 
 PARAMS = (
@@ -92,7 +93,8 @@ class CanBridgeNode(Node):
         self.rx_frames = self.rx_ignored = self.rx_bound_hits = 0
         self._error = ""          # since the last tick: why a command was refused (ERROR)
         self._flood = False       # since the last tick: the receive bound was hit
-        self.latency_ns: list[tuple[int, int]] = []   # (command stamp, stamp -> sent) in ns
+        # real time with a stats file: (command stamp, stamp -> sent) in ns, bounded (sample_log)
+        self.latency_ns = SampleLog() if p["stats_file"] and not self.sim_time else None
         self.ecu: EcuStatus | None = None
         self.ecu_frames = 0
         self.drops = DropCounter()
@@ -173,8 +175,8 @@ class CanBridgeNode(Node):
         else:
             self._last_drop = "speed_cmd missing or stale"
             sent = self._send(angles, 0.0, self.p["safe_deceleration"], True)
-        if sent and not self.sim_time:
-            self.latency_ns.append((stamp_ns, time.time_ns() - stamp_ns))
+        if sent and self.latency_ns is not None:
+            self.latency_ns.add(stamp_ns, time.time_ns() - stamp_ns)
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -230,10 +232,12 @@ class CanBridgeNode(Node):
         self._flood = False
 
     def close(self) -> None:
+        log = self.latency_ns
         if self.p["stats_file"]:
             Path(self.p["stats_file"]).write_text(json.dumps({
-                "latency_ms": [round(x * 1e-6, 4) for _, x in self.latency_ns],
-                "latency_stamp_ns": [s for s, _ in self.latency_ns], "cycles": self.cycles,
+                "latency_ms": [] if log is None else np.round(log.column(1) * 1e-6, 4).tolist(),
+                "latency_stamp_ns": [] if log is None else log.column(0).tolist(),
+                "latency_samples_dropped": 0 if log is None else log.dropped, "cycles": self.cycles,
                 "safe_stop_cycles": self.safe_cycles, "send_errors": self.send_errors,
                 "dropped": dict(self.drops.counts)}))
         self.bus.shutdown()

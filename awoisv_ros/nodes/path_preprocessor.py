@@ -30,6 +30,7 @@ from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, declare, non_negative, one_of, positive, stamp_window
 from .runtime import main_for
+from .sample_log import SampleLog
 from .watchdog import DropCounter, FreshnessWatchdog
 
 MAX_LOGGED_SAMPLES = 1_000_000  # receive-time log cap (5.5 h at 50 Hz)
@@ -71,8 +72,9 @@ class PathPreprocessorNode(Node):
         self.s_hint: float | None = None
         self.t_first_ns: int | None = None
         self.last_stamp_ns = -1
-        self.receive_log: list[tuple[int, int]] = []   # (odometry stamp, wall receive time) in ns
-        self._log_receive = bool(p["stats_file"]) and not self.get_parameter("use_sim_time").value
+        # real time with a stats file: (odometry stamp, wall receive time) in ns, bounded (sample_log)
+        self.receive_log = SampleLog(MAX_LOGGED_SAMPLES) \
+            if p["stats_file"] and not self.get_parameter("use_sim_time").value else None
         self.finished = False
         self._horizon_msg = None   # refilled each sample (conversions.horizon_msg)
         self._frenet_msg = None    # refilled each sample (conversions.frenet_msg)
@@ -162,8 +164,8 @@ class PathPreprocessorNode(Node):
             self._drop("malformed odometry", str(exc))
             return
         self.last_stamp_ns = stamp_ns
-        if self._log_receive and len(self.receive_log) < MAX_LOGGED_SAMPLES:
-            self.receive_log.append((stamp_ns, received_ns))
+        if self.receive_log is not None:
+            self.receive_log.add(stamp_ns, received_ns)
         if self.t_first_ns is None:
             self.t_first_ns = stamp_ns
         path, p = self.path, self.p
@@ -207,10 +209,11 @@ class PathPreprocessorNode(Node):
 
 
     def close(self) -> None:
-        if self._log_receive:
+        log = self.receive_log
+        if log is not None:
             FilePath(self.p["stats_file"]).write_text(json.dumps({
-                "odom_stamp_ns": [s for s, _ in self.receive_log],
-                "receive_ns": [r for _, r in self.receive_log]}))
+                "odom_stamp_ns": log.column(0).tolist(), "receive_ns": log.column(1).tolist(),
+                "samples_dropped": log.dropped}))
 
 
 main = main_for("path_preprocessor")
