@@ -12,6 +12,8 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from numpy.typing import ArrayLike
 
+from .layout import NX
+
 
 class IdentityEstimator:
     """T-LTVMPC: the feedback acts on the measured tube error itself."""
@@ -27,27 +29,27 @@ class FilteredError:
     """Kalman filter + hysteresis on the 5-element tube error [s, d, e_psi, beta, r]."""
 
     def __init__(self, process_var: ArrayLike, measurement_var: ArrayLike, hysteresis: ArrayLike) -> None:
-        self.kf = KalmanFilter(dim_x=5, dim_z=5)
-        self.kf.H = np.eye(5)
+        self.kf = KalmanFilter(dim_x=NX, dim_z=NX)
+        self.kf.H = np.eye(NX)
         self.kf.Q = np.diag(np.asarray(process_var, dtype=float))
         self.kf.R = np.diag(np.asarray(measurement_var, dtype=float))
-        self.kf.B = np.eye(5)   # the drive enters the prediction as a known additive input
+        self.kf.B = np.eye(NX)   # the drive enters the prediction as a known additive input
         self.eps = np.asarray(hysteresis, dtype=float)
         self._p0 = self.kf.R.copy()
         self.reset()
 
     def reset(self) -> None:
-        self.kf.x = np.zeros((5, 1))
+        self.kf.x = np.zeros((NX, 1))
         self.kf.P = self._p0.copy()
-        self.output = np.zeros(5)
+        self.output = np.zeros(NX)
 
     def update(self, e: np.ndarray, a_e: np.ndarray, drive: ArrayLike | None = None) -> np.ndarray:
         """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
         (zero if None); returns e_hat (5,)."""
         self.kf.F = a_e
-        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(5, 1))
+        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(NX, 1))
         # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
-        self.kf.update(np.asarray(e, dtype=float).reshape(5, 1), H=self.kf.H)
+        self.kf.update(np.asarray(e, dtype=float).reshape(NX, 1), H=self.kf.H)
         filtered = self.kf.x.ravel()
         moved = np.abs(filtered - self.output) >= self.eps
         self.output = np.where(moved, filtered, self.output)

@@ -26,6 +26,7 @@ from ..vehicle import VehicleParams
 from .config import MpcConfig
 from .contracts import ErrorEstimator
 from .error_filter import FilteredError, IdentityEstimator
+from .layout import NU, NX
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
 from .tube import INTEGRATED, NE, TubeTable, Z, gain_fingerprint, integrator_decay, synthesize
@@ -74,14 +75,14 @@ class TubeLtvMpc(LtvMpc):
         super().reset()
         self.x_bar: np.ndarray | None = None
         self.u_bar = np.zeros(2)
-        self._e = np.zeros(5)
-        self._e_fb = np.zeros(5)
+        self._e = np.zeros(NX)
+        self._e_fb = np.zeros(NX)
         self.z = np.zeros(2)
         self._half_widths = np.zeros(NE)
-        self._a_e = np.eye(5)          # error transition of the step that ends now (filter prediction)
-        self._a_e_next = np.eye(5)     # ... of the step that starts now
-        self._bd_c = np.zeros((5, 2))
-        self._drive = np.zeros(5)      # effect of the integral input applied in the previous step
+        self._a_e = np.eye(NX)         # error transition of the step that ends now (filter prediction)
+        self._a_e_next = np.eye(NX)    # ... of the step that starts now
+        self._bd_c = np.zeros((NX, NU))
+        self._drive = np.zeros(NX)      # effect of the integral input applied in the previous step
         self.gain = np.zeros((2, NE))
 
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
@@ -97,7 +98,7 @@ class TubeLtvMpc(LtvMpc):
             self.x_bar = x_meas.copy()
             self.resets += 1
             self.estimator.reset()
-            self._drive = np.zeros(5)
+            self._drive = np.zeros(NX)
         elif self._correction.any():
             self.x_bar += self._correction * (x_meas - self.x_bar)
         self._e = x_meas - self.x_bar
