@@ -17,6 +17,8 @@ argument conversion per call: about 7 us instead of 150 us here, the controller'
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
@@ -122,40 +124,36 @@ class FrenetModel:
 
     def f(self, x: ArrayLike, u: ArrayLike, kappa: float, v: float) -> np.ndarray:
         """dx/dt (NX,) at state x, input u, curvature kappa (1/m) and speed v (m/s), as a new array."""
-        self._enter()
-        try:
-            x_in, u_in, p_in = self._rhs_in
-            x_in[:] = x
-            u_in[:] = u
-            p_in[:] = (kappa, v, dynamics.handover_weight(v))
+        with self._inputs(self._rhs_in, x, u, kappa, v):
             self._rhs_eval()
             return self._rhs_out.copy()
-        finally:
-            self._busy = False
 
     def linearize_point(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
                         v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Continuous-time (f0 (NX,), A (NX, NX), B (NX, NU)) at one point (x0, u0), curvature kappa
         (1/m) and speed v (m/s): the values of `linearize` for a single stage, as new arrays."""
-        self._enter()
-        try:
-            x_in, u_in, p_in = self._point_in
-            x_in[:] = x0
-            u_in[:] = u0
-            p_in[:] = (kappa, v, dynamics.handover_weight(v))
+        with self._inputs(self._point_in, x0, u0, kappa, v):
             self._point_eval()
             f0, a, b = self._point_out
             return f0.copy(), a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy()
-        finally:
-            self._busy = False
 
-    def _enter(self) -> None:
-        """Guard of the evaluation buffers (nodes/hot_path.py, trick 4): a call while another is
-        in progress (another thread, or re-entered) would overwrite its inputs."""
+    @contextmanager
+    def _inputs(self, buffers, x, u, kappa: float, v: float):
+        """Write x, u and the parameters into an evaluation buffer's input arrays and hold the
+        buffers until the caller has read the results. Guard (nodes/hot_path.py, trick 4): a call
+        while another is in progress (another thread, or re-entered) would overwrite its inputs."""
         if self._busy:
             raise RuntimeError("FrenetModel: evaluation buffers in use by another call (one thread "
                                "per model; build a FrenetModel per thread)")
         self._busy = True
+        try:
+            x_in, u_in, p_in = buffers
+            x_in[:] = x
+            u_in[:] = u
+            p_in[:] = (kappa, v, dynamics.handover_weight(v))
+            yield
+        finally:
+            self._busy = False
 
     def linearize(self, x0: ArrayLike, u0: ArrayLike, kappa: ArrayLike,
                   v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -163,7 +163,7 @@ class CanBridgeNode(Node):
         if self.held_angles is None:
             self.held_angles = clamp_wheel_angles(angles, self.steer_max)[0]
         refusal = self.watchdog.admit("wheel_cmd", stamp_ns * 1e-9, now)
-        if not refusal and now - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
+        if not refusal and self.watchdog.too_old(stamp_ns * 1e-9, now):
             refusal = f"wheel_cmd {now - stamp_ns * 1e-9:.3f} s old (watchdog {self.watchdog.timeout:.3f} s)"
         if refusal:   # not driven on: while no fresh command comes the tick sends SafeStopReq per period
             self.stale_refused += 1

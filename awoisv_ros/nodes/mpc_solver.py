@@ -161,7 +161,7 @@ class MpcSolverNode(Node):
         if self.safe_stopping:   # the watchdog's safe stop holds until its re-arm run of fresh checks
             self.stale_refused += 1
             return
-        if self._now() - stamp_ns * 1e-9 > self.watchdog.timeout + 1e-9:
+        if self.watchdog.too_old(stamp_ns * 1e-9, self._now()):
             self.stale_refused += 1   # the watchdog's timer sends the safe stop, once per period
             self._last_drop = "stale input: pair not stepped on"
             return

@@ -87,6 +87,10 @@ class FreshnessWatchdog:
         self.feed(name, stamp)
         return ""
 
+    def too_old(self, stamp: float, now: float) -> bool:
+        """A sample stamped `stamp` (s) is already older than the window at node time `now` (s)."""
+        return now - stamp > self.timeout + 1e-9
+
     def age(self, name: str, t: float) -> float:
         """Age in s of the last sample (since arming when none arrived); inf before arming."""
         ref = self.last.get(name, self.armed_at)
