@@ -84,7 +84,10 @@ def test_odometry_samples_an_hour_ahead_do_not_end_the_run(tmp_path):
     thread.join(LINE_TIMEOUT)
     assert len(done) == 5, "the bad samples were not published"
     assert result.ok and result.finished and result.failure == "", (result.failure, result.errors)
-    assert result.sim_time_s >= 4.0 and result.plant["missed_periods"] == 0
+    # sim time: a period is missed only when no command came within lockstep_timeout (0.5 s wall).
+    # /odom is best effort, depth 1: a bad sample arriving before a node took the real one replaces
+    # it, so each bad sample may cost that one period, never more (the old fault: every period after)
+    assert result.sim_time_s >= 4.0 and result.plant["missed_periods"] <= len(done), result.plant
     log = (Path(result.run_dir) / "logs" / "path_preprocessor.log").read_text()
     assert "odometry stamp refused" in log
     summary = json.loads((Path(result.run_dir) / "hil_summary.json").read_text())
