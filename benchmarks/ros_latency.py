@@ -1,11 +1,13 @@
 """ROS loop timing benchmark: odometry-in -> CAN-frame-out latency and missed 20 ms periods.
 
-    python -m benchmarks.ros_latency [--duration 180] [--out results/bench/ros_latency.json]
+    python -m benchmarks.ros_latency [--duration 180] [--layout both] [--hosts both] [--out results/bench]
 
 Runs the HIL system in real time at 50 Hz (awoisv-hil --realtime: every node its own process,
 CAN over udp_multicast inside a private network namespace; the script re-executes itself in one
 like the runner) for `duration` seconds on a closed circuit (or a given scenario, which may end
-earlier: Case 3 lasts about 85 s) and reports, per control cycle computed by the controller:
+earlier: Case 3 lasts about 85 s), per layout on one host and on two (awoisv-hil --two-hosts: the
+plant and the recorder on a vehicle host behind a veth link), and reports, per control cycle
+computed by the controller:
 - latency: from the /odom stamp (the plant's publication time) to the end of the DriveCmd send
   in can_bridge (median, p99, max), and the same minus the controller's step time (what the ROS
   layer itself adds: DDS hops, message conversion, CAN encoding);
@@ -110,14 +112,14 @@ def answered_states(odom_stamps, latency_ms: dict, period_ms: float):
 
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY,
-            plant_rt_priority: int | None = None, progress: bool | None = False) -> dict:
+            plant_rt_priority: int | None = None, progress: bool | None = False, two_hosts: bool = False) -> dict:
     """One real-time run and its timing figures; progress: the runner's scenario-time bar on stderr
-    (None: only on a terminal)."""
+    (None: only on a terminal); two_hosts: the vehicle side on its own host across a veth link."""
     load_before = os.getloadavg()
     result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
                                 report=False, compose_tracker=compose_tracker, niceness=niceness,
                                 rt_priority=rt_priority, plant_rt_priority=plant_rt_priority,
-                                progress=progress),
+                                progress=progress, two_hosts=two_hosts),
                      log=lambda *a: None)
     load_after = os.getloadavg()
     can = _stats_file(result.run_dir, "can_bridge_stats.json")
@@ -136,8 +138,9 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     events = plant.get("timing_events", [])
     ticks = max(plant.get("ticks", 0), 1)
     return {
-        "scenario": scenario, "duration_s": duration, "layout": "tracker composed" if compose_tracker
-        else "one process per node", "isolation": result.mode,
+        "scenario": scenario, "duration_s": duration, "layout": ("tracker composed" if compose_tracker
+                                                                 else "one process per node")
+        + (", two hosts" if two_hosts else ""), "isolation": result.mode, "hosts": result.hosts, "link": result.link,
         "latency": _stats([latency[s] for s in cycles]),
         "latency_minus_controller_step": _stats([latency[s] - step_ms[s] for s in stepped]),
         "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6
@@ -182,6 +185,10 @@ def main(argv=None) -> int:
     ap.add_argument("--layout", choices=("separate", "composed", "both"), default="both",
                     help="separate: every node its own process; composed: path_preprocessor..can_bridge in "
                          "one process (in-process hand-over), recorder and plant separate; both (default)")
+    ap.add_argument("--hosts", choices=("one", "two", "both"), default="both",
+                    help="one: every process on this host; two: plant_simulator and recorder on a vehicle host "
+                         "joined by a veth pair (awoisv-hil --two-hosts); both (default): each layout on one, "
+                         "then on two hosts")
     ap.add_argument("--no-progress", action="store_true",
                     help="no progress bar (scenario time per run on stderr, shown only on a terminal)")
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -195,12 +202,15 @@ def main(argv=None) -> int:
     if args.scenario == "circuit":
         args.scenario = str(circuit_file(out.parent / "ros_latency_runs", args.duration))
     layouts = {"separate": [False], "composed": [True], "both": [False, True]}[args.layout]
+    hosts = {"one": [False], "two": [True], "both": [False, True]}[args.hosts]
+    plan = [(composed, two) for composed in layouts for two in hosts]
     runs = []
-    for i, composed in enumerate(layouts, start=1):
-        print(f"ros_latency: run {i}/{len(layouts)}, {'tracker composed' if composed else 'one process per node'}, "
-              f"{args.duration:g} s in real time", file=sys.stderr, flush=True)
+    for i, (composed, two) in enumerate(plan, start=1):
+        print(f"ros_latency: run {i}/{len(plan)}, {'tracker composed' if composed else 'one process per node'}"
+              f"{', two hosts' if two else ''}, {args.duration:g} s in real time", file=sys.stderr, flush=True)
         runs.append(measure(args.duration, out.parent / "ros_latency_runs", composed, args.scenario, args.nice,
-                            args.rt_priority, args.plant_rt_priority, progress=False if args.no_progress else None))
+                            args.rt_priority, args.plant_rt_priority, progress=False if args.no_progress else None,
+                            two_hosts=two))
     for r in runs:
         for key, lat in (("meets_targets", r["latency"]),
                          ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):

@@ -24,14 +24,18 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .two_hosts import enter_netns
+
 SHM_DIR = Path("/dev/shm")
 RUN_REGISTRY = Path(tempfile.gettempdir()) / "awoisv_hil_runs"
 _PR_SET_PDEATHSIG = 1
 _LIBC = ctypes.CDLL(None, use_errno=True)
 
 
-def _child_setup(niceness: int = 0, rt_priority: int = 0) -> None:
+def _child_setup(niceness: int = 0, rt_priority: int = 0, netns: str | None = None) -> None:
     _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    if netns:   # another host's network namespace (hil/two_hosts.py); a failure fails the start
+        enter_netns(netns)
     if niceness:
         try:
             os.nice(niceness)
@@ -76,16 +80,18 @@ class ProcessGroup:
     niceness: int = 0          # nice increment of the children (< 0 needs CAP_SYS_NICE)
     procs: dict = field(default_factory=dict)
 
-    def start(self, name: str, argv: list, extra_niceness: int = 0, rt_priority: int = 0) -> Managed:
+    def start(self, name: str, argv: list, extra_niceness: int = 0, rt_priority: int = 0,
+              netns: str | None = None, env: dict | None = None) -> Managed:
         """Start `argv` as process `name` at nice increment niceness + extra_niceness, or with the
-        real-time policy SCHED_FIFO at `rt_priority` (1-99; 0: normal scheduling) if permitted."""
+        real-time policy SCHED_FIFO at `rt_priority` (1-99; 0: normal scheduling) if permitted; in
+        network namespace `netns` (a path, None: this one) with `env` (None: the group's)."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         log = self.log_dir / f"{name}.log"
         niceness = self.niceness + extra_niceness
         with open(log, "wb") as fh:
             popen = subprocess.Popen(argv, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     env=self.env, start_new_session=True,
-                                     preexec_fn=lambda: _child_setup(niceness, rt_priority))
+                                     env=self.env if env is None else env, start_new_session=True,
+                                     preexec_fn=lambda: _child_setup(niceness, rt_priority, netns))
         proc = Managed(name, list(argv), log, popen)
         self.procs[name] = proc
         return proc

@@ -39,7 +39,7 @@ from ..config_check import ConfigError
 from ..nodes.params import check_params_files, mpc_file, nodes_file
 from ..progress import ScenarioProgress
 from ..resources import describe
-from . import isolation, pm_qos
+from . import isolation, pm_qos, two_hosts
 from .processes import RUN_REGISTRY, ProcessGroup, ShmTracker, clean_dead_runs, scheduling, write_json_atomic
 
 TRACKER = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
@@ -86,6 +86,8 @@ class HilOptions:
     kill: tuple | None = None            # (node, scenario seconds): SIGKILL that node then (tests, demos)
     progress: bool | None = False        # scenario-time bar on stderr (None: only on a terminal)
     node_params: dict = field(default_factory=dict)   # node -> {param: value} extra overrides
+    two_hosts: bool = False              # controller and vehicle side on two hosts joined by a veth
+                                         # pair (hil/two_hosts.py; needs the private namespace)
 
 
 @dataclass
@@ -112,6 +114,8 @@ class HilResult:
     failure: str = ""                    # why the run did not reach the scenario's end ('' if it did)
     removed_dead_run_shm: list = field(default_factory=list)   # removed at start: left by dead runs
     bag_complete: bool = True            # the recorder finished the bag (metadata.yaml written)
+    hosts: int = 1                       # 2: controller and vehicle host joined by a veth pair
+    link: dict = field(default_factory=dict)   # two hosts: packets/bytes the controller's end sent, received
 
     @property
     def ok(self) -> bool:
@@ -341,6 +345,9 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     from ..frenet import load_scenario
 
     mode = resolve_mode(opts.can)
+    if opts.two_hosts and mode != "netns":
+        raise ValueError("two hosts: needs the private network namespace (--can auto where unshare is "
+                         f"permitted, or netns), not isolation {mode}")
     if not 0 <= opts.rt_priority <= 99:
         raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
     plant_priority = plant_rt_priority(opts.rt_priority, opts.plant_rt_priority)
@@ -361,7 +368,12 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         raise ConfigError(None, "--out", f"cannot create the run directory {run_dir}: {exc.strerror or exc}") from None
     check_params_files([nodes_file(), mpc_file(), over])   # bad configuration fails before any node starts
     env = isolation.ros_env(domain)
-    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    host_env = {False: two_hosts.host_env(env, vehicle=False), True: two_hosts.host_env(env, vehicle=True)} \
+        if opts.two_hosts else {False: env, True: env}
+    saved_env = {k: os.environ.get(k) for k in ("ROS_STATIC_PEERS", "FASTDDS_BUILTIN_TRANSPORTS")}
+    # the runner's monitor is on the controller host
+    os.environ.update({k: host_env[False][k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID",
+                                                       *(saved_env if opts.two_hosts else ()))})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
     from ..nodes.runtime import StopRequest  # rclpy: loaded here, not at import (--help stays fast)
 
@@ -391,18 +403,30 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     t_fail = t_over = None
     cpu_start = None
     codes, cpu, removed = {}, {}, []
+    vehicle_host, link = None, {}
     try:
+        if opts.two_hosts and not stop:
+            try:
+                vehicle_host = two_hosts.VehicleHost.create()
+                log(f"awoisv-hil: two hosts: controller {two_hosts.CONTROLLER_ADDR} ({two_hosts.CONTROLLER_IF}) "
+                    f"<-veth-> vehicle {two_hosts.VEHICLE_ADDR} ({two_hosts.VEHICLE_IF}): "
+                    f"{', '.join(two_hosts.VEHICLE_NODES)}")
+            except OSError as exc:
+                stop_reason = f"two hosts: {exc}"
+                log(f"awoisv-hil: ERROR {stop_reason}")
         for name, nodes in groups:
-            if stop:
+            if stop or stop_reason:
                 break
             extra = BACKGROUND_NICENESS.get(name, 0) if opts.realtime else 0
             rt = 0
             if opts.realtime:   # a process that mixes the plant with tracker nodes (inprocess) runs normally
                 rt = (opts.rt_priority if name in tracker_procs
                       else plant_priority if nodes == ["plant_simulator"] else 0)
-            procs.start(name, _argv(nodes, [nodes_file(), mpc_file(), over]), extra, rt)
+            vehicle = vehicle_host is not None and set(nodes) <= set(two_hosts.VEHICLE_NODES)
+            procs.start(name, _argv(nodes, [nodes_file(), mpc_file(), over]), extra, rt,
+                        netns=vehicle_host.netns if vehicle else None, env=host_env[vehicle])
             shm.observe(procs.pids())   # registered at once: a runner killed now leaves a record
-        if not stop:
+        if not stop and not stop_reason:
             tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
             plant_scheduling = scheduling(procs.procs[plant_proc].pid)
             if opts.realtime:
@@ -481,6 +505,17 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
             monitor.close()
         removed = shm.cleanup()
         shm.forget()
+        if vehicle_host is not None:
+            try:
+                link = vehicle_host.link_counters()
+            except (OSError, ValueError, KeyError) as exc:
+                link = {"error": str(exc)}
+            vehicle_host.close()
+        for key, value in saved_env.items() if opts.two_hosts else ():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     wall = time.monotonic() - t0
@@ -501,7 +536,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
                        + (["interrupted"] if stop else []) + stats_errors,
                        removed, sorted(shm.candidates()), plant, cpu, latency, None, cpu_latency_request,
-                       tracker_scheduling, plant_scheduling, "" if finished else failure, removed_dead)
+                       tracker_scheduling, plant_scheduling, "" if finished else failure, removed_dead,
+                       hosts=2 if opts.two_hosts else 1, link=link)
     bag = run_dir / "bag"
     if bag.is_dir() and not (bag / "metadata.yaml").is_file():
         result.bag_complete = False
@@ -551,6 +587,10 @@ def main(argv=None) -> int:
                     help=f"real time, tracker under SCHED_FIFO: the plant's SCHED_FIFO priority, below the "
                          f"tracker's; 0 = normal scheduling (default {PLANT_RT_PRIORITY}, or one below a lower "
                          f"tracker priority)")
+    ap.add_argument("--two-hosts", action="store_true",
+                    help="controller side (tracker nodes, runner) and vehicle side (plant_simulator, recorder) "
+                         "in two network namespaces joined by a veth pair: DDS by unicast peers, CAN as "
+                         "udp_multicast over the link (docs/ros.md 'Two hosts')")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true",
                     help="skip the report (metrics.json and figures from the bag) after the run")
@@ -563,7 +603,8 @@ def main(argv=None) -> int:
                       realtime=args.realtime, out=args.out, can=args.can, can_channel=args.can_channel,
                       domain_id=args.domain_id, report=not args.no_report, compose_tracker=args.compose_tracker,
                       timeout=args.timeout, low_latency=not args.no_low_latency, rt_priority=args.rt_priority,
-                      plant_rt_priority=args.plant_rt_priority, progress=False if args.no_progress else None)
+                      plant_rt_priority=args.plant_rt_priority, progress=False if args.no_progress else None,
+                      two_hosts=args.two_hosts)
     try:
         result = run_hil(opts)
     except ValueError as exc:

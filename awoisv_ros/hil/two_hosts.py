@@ -1,0 +1,111 @@
+"""Two-host HIL on one machine: a controller host and a vehicle host joined by a veth pair.
+
+Inside the runner's private network namespace (hil/isolation.py), the vehicle host is a second
+network namespace, held open by a child process, with one end of a veth pair; the other end stays
+with the runner, which is the controller host:
+
+    controller host (runner's namespace)            vehicle host (child namespace)
+    path_preprocessor, mpc_solver,                   plant_simulator, recorder
+    wheel_angles, can_bridge, runner   hc0 10.74.0.1/24 <--veth--> hv0 10.74.0.2/24
+
+DDS crosses the link by unicast peers: every process keeps ROS_AUTOMATIC_DISCOVERY_RANGE=
+LOCALHOST and gets the other host in ROS_STATIC_PEERS; FASTDDS_BUILTIN_TRANSPORTS=UDPv4 turns off
+Fast DDS's shared-memory transport (the two namespaces share /dev/shm, two machines would not), so
+all traffic between the hosts goes over the veth. CAN crosses it as python-can udp_multicast: each
+host routes 224.0.0.0/4 to its veth end, so can_bridge's frames reach the plant's ECU over the link
+(and come back to local readers by multicast loop). Nothing is reachable beyond the two
+namespaces. The namespace, the veth pair and its routes vanish with the holder process.
+"""
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import signal
+import subprocess
+from dataclasses import dataclass
+
+CONTROLLER_IF, VEHICLE_IF = "hc0", "hv0"
+CONTROLLER_ADDR, VEHICLE_ADDR = "10.74.0.1", "10.74.0.2"
+PREFIX = 24
+VEHICLE_NODES = ("plant_simulator", "recorder")
+_CLONE_NEWNET = 0x40000000
+_PR_SET_PDEATHSIG = 1
+_LIBC = ctypes.CDLL(None, use_errno=True)
+
+
+def enter_netns(path: str) -> None:
+    """Move the calling thread into the network namespace at `path` (e.g. /proc/PID/ns/net);
+    OSError when not permitted."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        if _LIBC.setns(fd, _CLONE_NEWNET) != 0:
+            err = ctypes.get_errno()
+            raise OSError(err, f"setns({path}): {os.strerror(err)}")
+    finally:
+        os.close(fd)
+
+
+def _new_netns() -> None:   # preexec of the holder: its own network namespace, dies with the runner
+    _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    if _LIBC.unshare(_CLONE_NEWNET) != 0:
+        raise OSError(ctypes.get_errno(), "unshare(CLONE_NEWNET)")
+
+
+def host_env(env: dict, vehicle: bool) -> dict:
+    """The DDS settings of one host's processes: the other host as unicast peer, UDP only."""
+    peer = CONTROLLER_ADDR if vehicle else VEHICLE_ADDR
+    return {**env, "ROS_STATIC_PEERS": peer, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+
+
+@dataclass
+class VehicleHost:
+    """The vehicle host's namespace and the veth link to it; `close()` removes both."""
+
+    holder: subprocess.Popen
+
+    @property
+    def netns(self) -> str:
+        return f"/proc/{self.holder.pid}/ns/net"
+
+    @classmethod
+    def create(cls) -> VehicleHost:
+        """Make the vehicle host and the link (needs CAP_NET_ADMIN here, as the runner has in its
+        private namespace); OSError with the failing command otherwise."""
+        try:
+            holder = subprocess.Popen(["sleep", "infinity"], preexec_fn=_new_netns, stdin=subprocess.DEVNULL)
+        except (OSError, subprocess.SubprocessError) as exc:
+            raise OSError(f"cannot create the vehicle host's network namespace: {exc}") from None
+        host = cls(holder)
+        try:
+            _ip("link", "add", CONTROLLER_IF, "type", "veth", "peer", "name", VEHICLE_IF, "netns", str(holder.pid))
+            for netns, dev, addr in ((None, CONTROLLER_IF, CONTROLLER_ADDR), (host.netns, VEHICLE_IF, VEHICLE_ADDR)):
+                _ip("link", "set", "lo", "up", netns=netns)
+                _ip("addr", "add", f"{addr}/{PREFIX}", "dev", dev, netns=netns)
+                _ip("link", "set", dev, "up", netns=netns)
+                _ip("route", "replace", "224.0.0.0/4", "dev", dev, netns=netns)   # CAN over the link
+        except BaseException:
+            host.close()
+            raise
+        return host
+
+    def link_counters(self) -> dict:
+        """Packets and bytes the controller's end of the link sent and received."""
+        out = _ip("-s", "-j", "link", "show", CONTROLLER_IF)
+        stats = json.loads(out)[0]["stats64"]
+        return {"tx_packets": stats["tx"]["packets"], "tx_bytes": stats["tx"]["bytes"],
+                "rx_packets": stats["rx"]["packets"], "rx_bytes": stats["rx"]["bytes"]}
+
+    def close(self) -> None:
+        if self.holder.poll() is None:
+            self.holder.terminate()
+            self.holder.wait()
+
+
+def _ip(*args: str, netns: str | None = None) -> str:
+    """Run `ip ARGS` (in namespace `netns` if given); its output, or OSError naming the command."""
+    done = subprocess.run(["ip", *args], capture_output=True, text=True, timeout=30,
+                          preexec_fn=(lambda: enter_netns(netns)) if netns else None)
+    if done.returncode != 0:
+        raise OSError(f"ip {' '.join(args)}: {done.stderr.strip() or f'exit {done.returncode}'}")
+    return done.stdout
