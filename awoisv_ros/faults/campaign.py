@@ -1093,6 +1093,12 @@ def _default_sigint() -> None:
         signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
+def _row(case: Case, outcome: str, evidence: str, wall_s: float, **extra) -> dict:
+    """One row of the campaign's table."""
+    return {"name": case.name, "item": case.item, "level": case.level, "what": case.what, "outcome": outcome,
+            "evidence": evidence, "wall_s": round(wall_s, 1), **extra}
+
+
 def run_case(name: str, out: Path, quick: bool) -> int:
     """Child side: run one class, write out/result.json."""
     _default_sigint()
@@ -1103,8 +1109,7 @@ def run_case(name: str, out: Path, quick: bool) -> int:
         v = case.run(Context(out, quick))
     except Exception as exc:        # a harness bug, not an outcome of the system
         v = Verdict(HARNESS_ERROR, f"{type(exc).__name__}: {exc}"[:300], {"traceback": traceback.format_exc()})
-    result = {"name": name, "item": case.item, "level": case.level, "what": case.what, "outcome": v.outcome,
-              "evidence": v.evidence, "wall_s": round(time.monotonic() - t0, 1), "details": v.details}
+    result = _row(case, v.outcome, v.evidence, time.monotonic() - t0, details=v.details)
     (out / "result.json").write_text(json.dumps(result, indent=2, default=str))
     return 0
 
@@ -1133,12 +1138,9 @@ def run_campaign(out: Path, quick: bool, names: list[str]) -> list[dict]:
         if res.is_file():
             row = json.loads(res.read_text())
         elif r["exit"] is None:
-            row = {"name": name, "item": case.item, "level": case.level, "what": case.what, "outcome": "hang",
-                   "evidence": f"class did not end within {limit:.0f} s", "wall_s": r["wall_s"]}
+            row = _row(case, "hang", f"class did not end within {limit:.0f} s", r["wall_s"])
         else:
-            row = {"name": name, "item": case.item, "level": case.level, "what": case.what,
-                   "outcome": HARNESS_ERROR, "evidence": f"harness exit {r['exit']}: {' '.join(r['tail'])[:200]}",
-                   "wall_s": r["wall_s"]}
+            row = _row(case, HARNESS_ERROR, f"harness exit {r['exit']}: {' '.join(r['tail'])[:200]}", r["wall_s"])
         rows.append(row)
         print(f"fault-campaign: {name}: {row['outcome']} ({row['wall_s']:.0f} s): {row['evidence'][:200]}", flush=True)
     return rows
