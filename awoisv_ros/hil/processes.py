@@ -24,16 +24,40 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .two_hosts import enter_netns
-
 SHM_DIR = Path("/dev/shm")
 RUN_REGISTRY = Path(tempfile.gettempdir()) / "awoisv_hil_runs"
 _PR_SET_PDEATHSIG = 1
+_CLONE_NEWNET = 0x40000000
 _LIBC = ctypes.CDLL(None, use_errno=True)
 
 
-def _child_setup(niceness: int = 0, rt_priority: int = 0, netns: str | None = None) -> None:
+def die_with_parent() -> None:
+    """SIGTERM to the calling process when its parent thread exits (PR_SET_PDEATHSIG)."""
     _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def _netns_call(name: str, *args) -> None:
+    if getattr(_LIBC, name)(*args) != 0:
+        err = ctypes.get_errno()
+        raise OSError(err, f"{name}: {os.strerror(err)}")
+
+
+def new_netns() -> None:
+    """Move the calling process into a new network namespace (needs CAP_SYS_ADMIN, as `unshare --net`)."""
+    _netns_call("unshare", _CLONE_NEWNET)
+
+
+def enter_netns(path: str) -> None:
+    """Move the calling thread into the network namespace at `path` (e.g. /proc/PID/ns/net)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        _netns_call("setns", fd, _CLONE_NEWNET)
+    finally:
+        os.close(fd)
+
+
+def _child_setup(niceness: int = 0, rt_priority: int = 0, netns: str | None = None) -> None:
+    die_with_parent()
     if netns:   # another host's network namespace (hil/two_hosts.py); a failure fails the start
         enter_netns(netns)
     if niceness:

@@ -18,38 +18,21 @@ namespaces. The namespace, the veth pair and its routes vanish with the holder p
 """
 from __future__ import annotations
 
-import ctypes
 import json
-import os
-import signal
 import subprocess
 from dataclasses import dataclass
+
+from .processes import die_with_parent, enter_netns, new_netns
 
 CONTROLLER_IF, VEHICLE_IF = "hc0", "hv0"
 CONTROLLER_ADDR, VEHICLE_ADDR = "10.74.0.1", "10.74.0.2"
 PREFIX = 24
 VEHICLE_NODES = ("plant_simulator", "recorder")
-_CLONE_NEWNET = 0x40000000
-_PR_SET_PDEATHSIG = 1
-_LIBC = ctypes.CDLL(None, use_errno=True)
 
 
-def enter_netns(path: str) -> None:
-    """Move the calling thread into the network namespace at `path` (e.g. /proc/PID/ns/net);
-    OSError when not permitted."""
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        if _LIBC.setns(fd, _CLONE_NEWNET) != 0:
-            err = ctypes.get_errno()
-            raise OSError(err, f"setns({path}): {os.strerror(err)}")
-    finally:
-        os.close(fd)
-
-
-def _new_netns() -> None:   # preexec of the holder: its own network namespace, dies with the runner
-    _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    if _LIBC.unshare(_CLONE_NEWNET) != 0:
-        raise OSError(ctypes.get_errno(), "unshare(CLONE_NEWNET)")
+def _holder_setup() -> None:   # the holder: its own network namespace, dies with the runner
+    die_with_parent()
+    new_netns()
 
 
 def host_env(env: dict, vehicle: bool) -> dict:
@@ -73,7 +56,7 @@ class VehicleHost:
         """Make the vehicle host and the link (needs CAP_NET_ADMIN here, as the runner has in its
         private namespace); OSError with the failing command otherwise."""
         try:
-            holder = subprocess.Popen(["sleep", "infinity"], preexec_fn=_new_netns, stdin=subprocess.DEVNULL)
+            holder = subprocess.Popen(["sleep", "infinity"], preexec_fn=_holder_setup, stdin=subprocess.DEVNULL)
         except (OSError, subprocess.SubprocessError) as exc:
             raise OSError(f"cannot create the vehicle host's network namespace: {exc}") from None
         host = cls(holder)
