@@ -24,6 +24,10 @@ computed by the controller:
   the cycle, on time from the stamp, missed the period) or the CAN delivery (the cycle was sent
   within the period but reached the ECU after it); periods the plant itself skipped in a stall
   longer than a period are counted apart;
+- stages: per answered state, the time from one node's receive of it to the next node's (that
+  node's work, its publication and the hop), from the stamp to path_preprocessor and from
+  can_bridge's receive to the end of the CAN cycle (each tracker node logs its input receive
+  times into its stats file in real time);
 - plant overruns (periods the plant published late), CPU per node and the load average.
 Targets (issue 4): median <= 3 ms, p99 <= 10 ms, zero missed periods.
 """
@@ -110,6 +114,30 @@ def answered_states(odom_stamps, latency_ms: dict, period_ms: float):
     return cycles, no_cycle, [s for s in cycles if latency_ms[s] > period_ms]
 
 
+HOPS = ("plant -> path_preprocessor", "path_preprocessor -> mpc_solver", "mpc_solver -> wheel_angles",
+        "wheel_angles -> can_bridge", "can_bridge -> last frame")
+
+
+def hops(cycles, received: dict, latency_ms: dict) -> dict:
+    """Per-stage times (ms) of the answered states `cycles` (odometry stamps, ns) along the chain:
+    `received` maps each node (path_preprocessor, mpc_solver, wheel_angles, can_bridge) to its
+    {stamp: wall-clock receive time, ns} log; a stage runs from one node's receive to the next
+    node's (that node's work, its publication and the hop; in-process hand-over when composed),
+    the first from the stamp (the plant's publication and the DDS hop), the last to the end of the
+    CAN cycle. States missing from a log are left out of the stages it bounds."""
+    order = ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge")
+    out = {}
+    for k, name in enumerate(HOPS):
+        values = []
+        for s in cycles:
+            start = s if k == 0 else received[order[k - 1]].get(s)
+            end = received[order[k]].get(s) if k < len(order) else s + latency_ms[s] * 1e6
+            if start is not None and end is not None:
+                values.append((end - start) * 1e-6)
+        out[name] = _stats(values)
+    return out
+
+
 def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scenario: str = "case3",
             niceness: int = 0, rt_priority: int = TRACKER_RT_PRIORITY,
             plant_rt_priority: int | None = None, progress: bool | None = False, two_hosts: bool = False) -> dict:
@@ -125,7 +153,12 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     can = _stats_file(result.run_dir, "can_bridge_stats.json")
     latency = dict(zip(can.get("latency_stamp_ns", []), can.get("latency_ms", [])))
     pre = _stats_file(result.run_dir, "path_preprocessor_stats.json")
-    received = dict(zip(pre.get("odom_stamp_ns", []), pre.get("receive_ns", [])))
+    received = dict(zip(pre.get("stamp_ns", []), pre.get("receive_ns", [])))
+    mpc, wheels = (_stats_file(result.run_dir, f"{n}_stats.json") for n in ("mpc_solver", "wheel_angles"))
+    node_received = {"path_preprocessor": received,
+                     "mpc_solver": dict(zip(mpc.get("stamp_ns", []), mpc.get("receive_ns", []))),
+                     "wheel_angles": dict(zip(wheels.get("stamp_ns", []), wheels.get("receive_ns", []))),
+                     "can_bridge": dict(zip(can.get("receive_stamp_ns", []), can.get("receive_ns", [])))}
     run = read_run(result.bag)
     status = run.get("/awoisv/mpc_status")
     step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
@@ -146,6 +179,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6
                                             for s in cycles if s in received]),
         "controller_step": _stats([step_ms[s] for s in stepped]),
+        "stages": hops(cycles, node_received, latency),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
         "missed_periods": plant.get("missed_periods"),
@@ -231,6 +265,10 @@ def main(argv=None) -> int:
               f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of "
               f"{r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}")
+        step = r["controller_step"]
+        print("  stages, median / p99 ms: " + "; ".join(
+            f"{name} {st['median_ms']:.2f} / {st['p99_ms']:.2f}" for name, st in r["stages"].items() if st)
+            + (f" (controller step {step['median_ms']:.2f} / {step['p99_ms']:.2f})" if step else ""))
     print(f"written {out}")
     return 0
 

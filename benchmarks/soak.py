@@ -159,7 +159,7 @@ def soak(minutes: float, out_dir: Path, compose_tracker: bool, sample_period: fl
         pre_file = run_dir / "path_preprocessor_stats.json"
         odom = run.get("/odom")
         if pre_file.is_file() and odom is not None:   # what the tracker got that the bag lacks
-            received = set(json.loads(pre_file.read_text()).get("odom_stamp_ns", []))
+            received = set(json.loads(pre_file.read_text()).get("stamp_ns", []))
             bag["odom_received_by_tracker"] = len(received)
             bag["odom_received_by_tracker_not_in_bag"] = len(received - set(odom.stamp_ns.tolist()))
     except Exception as exc:    # an unreadable bag is a finding of the soak, reported as such

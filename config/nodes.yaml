@@ -45,6 +45,7 @@ mpc_solver:
     rearm_periods: 5                         # [periods] after a stale trip: fresh watchdog checks in a row before stepping again
     accel_limit: 1.0                         # [m/s^2] acceleration limit sent with the speed set-point
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
+    stats_file: ""                           # [-] real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)
     max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)
     max_stamp_age: 2.0                       # [s] refuse input stamped further behind the node clock (diagnosed)
 wheel_angles:
@@ -57,6 +58,7 @@ wheel_angles:
     standstill_speed: 0.05                   # [m/s] |v| and |set-point| below this count as standstill
     watchdog_periods: 3                      # [periods] steer_cmd older than this -> ERROR diagnostic
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
+    stats_file: ""                           # [-] real time: write the steer_cmd receive times (JSON) here at shutdown ('' = off)
     max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)
     max_stamp_age: 2.0                       # [s] refuse input stamped further behind the node clock (diagnosed)
 can_bridge:

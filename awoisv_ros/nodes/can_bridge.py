@@ -43,7 +43,7 @@ from . import faults, qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .params import Param, config_path, declare, one_of, positive
 from .runtime import main_for
-from .sample_log import SampleLog
+from .sample_log import receive_log
 from .watchdog import DropCounter, FreshnessWatchdog
 
 PARAMS = (
@@ -94,7 +94,8 @@ class CanBridgeNode(Node):
         self._error = ""          # since the last tick: why a command was refused (ERROR)
         self._flood = False       # since the last tick: the receive bound was hit
         # real time with a stats file: (command stamp, stamp -> sent) in ns, bounded (sample_log)
-        self.latency_ns = SampleLog() if p["stats_file"] and not self.sim_time else None
+        self.latency_ns = receive_log(p["stats_file"], self.sim_time)   # (stamp, last frame sent - stamp)
+        self.receive_log = receive_log(p["stats_file"], self.sim_time)  # (stamp, wheel_cmd received)
         self.ecu: EcuStatus | None = None
         self.ecu_frames = 0
         self.drops = DropCounter()
@@ -152,6 +153,7 @@ class CanBridgeNode(Node):
             return False
 
     def _on_wheels(self, msg) -> None:
+        received_ns = time.time_ns()
         try:
             angles = cv.joint_positions(msg, self.names)[0]
         except cv.MalformedMessage as exc:
@@ -169,6 +171,8 @@ class CanBridgeNode(Node):
             self.stale_refused += 1
             self._drop("wheel_cmd not driven on", refusal)
             return
+        if self.receive_log is not None:
+            self.receive_log.add(stamp_ns, received_ns)
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
             cmd = self.speed[1]
             sent = self._send(angles, cmd.speed, cmd.accel_limit, cmd.safe_stop)
@@ -237,7 +241,10 @@ class CanBridgeNode(Node):
             Path(self.p["stats_file"]).write_text(json.dumps({
                 "latency_ms": [] if log is None else np.round(log.column(1) * 1e-6, 4).tolist(),
                 "latency_stamp_ns": [] if log is None else log.column(0).tolist(),
-                "latency_samples_dropped": 0 if log is None else log.dropped, "cycles": self.cycles,
+                "latency_samples_dropped": 0 if log is None else log.dropped,
+                **({} if self.receive_log is None else
+                   {"receive_" + k: v for k, v in self.receive_log.columns("stamp_ns", "ns").items()}),
+                "cycles": self.cycles,
                 "safe_stop_cycles": self.safe_cycles, "send_errors": self.send_errors,
                 "dropped": dict(self.drops.counts)}))
         self.bus.shutdown()

@@ -14,6 +14,7 @@ node clock are refused (WARN, counted) and do not feed the watchdog.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import fields
 
 from rclpy.node import Node
@@ -30,6 +31,7 @@ from .diagnostics import ERROR, OK, WARN, DiagnosticReporter, array_msg, status_
 from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, config_path, declare, help_text, mpc_file, one_of, positive, stamp_window
 from .runtime import main_for
+from .sample_log import receive_log, write_receive_log
 from .watchdog import DropCounter, FreshnessWatchdog
 
 
@@ -56,6 +58,7 @@ NODE_PARAMS = (
           positive, "> 0", Limit("periods", 1, 1000)),
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+    Param("stats_file", "", "-", "real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)"),
     *STAMP_PARAMS,
 )
 
@@ -102,6 +105,7 @@ class MpcSolverNode(Node):
         self.watchdog = FreshnessWatchdog(("frenet_state", "reference_horizon"), self.cfg.control_period,
                                           self.p["watchdog_periods"], window=stamp_window(self.p))
         self.stale_refused = 0   # pairs not stepped on: older than the watchdog window
+        self.receive_log = receive_log(self.p["stats_file"], self.get_parameter("use_sim_time").value)
         self.diag = DiagnosticReporter(self, "solver", self.p["diagnostics_period"])
         self.steer_pub = qos.publisher(self, qos.STEER_CMD)
         self.speed_pub = qos.publisher(self, qos.SPEED_CMD)
@@ -119,6 +123,7 @@ class MpcSolverNode(Node):
         self._last_drop = reason
 
     def _on_frenet(self, msg) -> None:
+        received_ns = time.time_ns()
         try:
             state = cv.frenet_from_msg(msg)
         except cv.MalformedMessage as exc:
@@ -130,6 +135,8 @@ class MpcSolverNode(Node):
             self._drop("frenet_state stamp refused", refusal)
             return
         self.frenet = (stamp_ns, msg.header.stamp, state)
+        if self.receive_log is not None:
+            self.receive_log.add(stamp_ns, received_ns)
         self._try_step()
 
     def _on_horizon(self, msg) -> None:
@@ -234,6 +241,9 @@ class MpcSolverNode(Node):
         else:
             self.diag.update(OK, "solving", **counts)
         self._last_drop = ""
+
+    def close(self) -> None:
+        write_receive_log(self.p["stats_file"], self.receive_log)
 
 
 main = main_for("mpc_solver")

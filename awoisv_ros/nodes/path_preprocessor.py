@@ -12,9 +12,7 @@ another frame than `frame_id`, with more than `max_path_poses` poses or fewer th
 """
 from __future__ import annotations
 
-import json
 import time
-from pathlib import Path as FilePath
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -30,10 +28,8 @@ from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, declare, non_negative, one_of, positive, stamp_window
 from .runtime import main_for
-from .sample_log import SampleLog
+from .sample_log import receive_log, write_receive_log
 from .watchdog import DropCounter, FreshnessWatchdog
-
-MAX_LOGGED_SAMPLES = 1_000_000  # receive-time log cap (5.5 h at 50 Hz)
 
 PARAMS = (
     Param("scenario", "case3", "-", "scenario name (config/scenarios) or scenario YAML file",
@@ -73,8 +69,7 @@ class PathPreprocessorNode(Node):
         self.t_first_ns: int | None = None
         self.last_stamp_ns = -1
         # real time with a stats file: (odometry stamp, wall receive time) in ns, bounded (sample_log)
-        self.receive_log = SampleLog(MAX_LOGGED_SAMPLES) \
-            if p["stats_file"] and not self.get_parameter("use_sim_time").value else None
+        self.receive_log = receive_log(p["stats_file"], self.get_parameter("use_sim_time").value)
         self.finished = False
         self._horizon_msg = None   # refilled each sample (conversions.horizon_msg)
         self._frenet_msg = None    # refilled each sample (conversions.frenet_msg)
@@ -209,11 +204,7 @@ class PathPreprocessorNode(Node):
 
 
     def close(self) -> None:
-        log = self.receive_log
-        if log is not None:
-            FilePath(self.p["stats_file"]).write_text(json.dumps({
-                "odom_stamp_ns": log.column(0).tolist(), "receive_ns": log.column(1).tolist(),
-                "samples_dropped": log.dropped}))
+        write_receive_log(self.p["stats_file"], self.receive_log)
 
 
 main = main_for("path_preprocessor")

@@ -8,9 +8,12 @@ log stops at `capacity` (counted in `dropped`) so a long real-time run cannot gr
 """
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 
-DEFAULT_CAPACITY = 1_000_000   # samples: 5.5 h at 50 Hz, 16 MB at most
+DEFAULT_CAPACITY = 360_000   # samples: 2 h at 50 Hz, 5.8 MB
 
 
 class SampleLog:
@@ -33,3 +36,19 @@ class SampleLog:
 
     def __len__(self) -> int:
         return self.size
+
+    def columns(self, first: str, second: str) -> dict:
+        """The samples as JSON-ready lists under the two names, with `samples_dropped`."""
+        return {first: self.column(0).tolist(), second: self.column(1).tolist(), "samples_dropped": self.dropped}
+
+
+def receive_log(stats_file: str, sim_time: bool) -> SampleLog | None:
+    """The log of a node's input receive times: only in real time with a stats file."""
+    return SampleLog() if stats_file and not sim_time else None
+
+
+def write_receive_log(stats_file: str, log: SampleLog | None) -> None:
+    """Write `log` as {stamp_ns: [...], receive_ns: [...]} (input stamp, wall-clock receive time,
+    ns) to `stats_file`; nothing when there is no log."""
+    if log is not None:
+        Path(stats_file).write_text(json.dumps(log.columns("stamp_ns", "receive_ns")))

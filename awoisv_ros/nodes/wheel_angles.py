@@ -10,6 +10,7 @@ watchdog fresh nor steer.
 from __future__ import annotations
 
 import math
+import time
 
 from rclpy.node import Node
 
@@ -20,6 +21,7 @@ from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .params import STAMP_PARAMS, Param, config_path, declare, non_negative, positive, stamp_window
 from .runtime import main_for
+from .sample_log import receive_log, write_receive_log
 from .watchdog import DropCounter, FreshnessWatchdog
 
 PARAMS = (
@@ -35,6 +37,7 @@ PARAMS = (
           positive, "> 0"),
     Param("watchdog_periods", 3, "periods", "steer_cmd older than this -> ERROR diagnostic", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
+    Param("stats_file", "", "-", "real time: write the steer_cmd receive times (JSON) here at shutdown ('' = off)"),
     *STAMP_PARAMS,
 )
 
@@ -56,6 +59,7 @@ class WheelAnglesNode(Node):
         self.watchdog = FreshnessWatchdog(("steer_cmd",), p["control_period"], p["watchdog_periods"],
                                           window=stamp_window(p))
         self.diag = DiagnosticReporter(self, "wheel angles", p["diagnostics_period"])
+        self.receive_log = receive_log(p["stats_file"], self.get_parameter("use_sim_time").value)
         self.pub = qos.publisher(self, qos.WHEEL_CMD)
         qos.subscription(self, qos.STEER_CMD, self._on_steer)
         qos.subscription(self, qos.SPEED_CMD, self._on_speed)
@@ -97,6 +101,7 @@ class WheelAnglesNode(Node):
                                             sp is not None and sp.safe_stop)
 
     def _on_steer(self, msg) -> None:
+        received_ns = time.time_ns()
         try:
             theta_r, beta_r = cv.steer_from_msg(msg)
         except cv.MalformedMessage as exc:
@@ -107,6 +112,8 @@ class WheelAnglesNode(Node):
         if refusal:
             self._drop("steer_cmd stamp refused", refusal)
             return
+        if self.receive_log is not None:
+            self.receive_log.add(stamp_ns, received_ns)
         angles, rates = self.shaper.command(theta_r, beta_r, stamp_ns, self._at_standstill())
         self.pub.publish(cv.joint_state_msg(msg.header.stamp, self.names, angles, rates))
 
@@ -122,6 +129,9 @@ class WheelAnglesNode(Node):
         else:
             self.diag.update(OK, "converting", **counts)
         self._last_drop = ""
+
+    def close(self) -> None:
+        write_receive_log(self.p["stats_file"], self.receive_log)
 
 
 main = main_for("wheel_angles")

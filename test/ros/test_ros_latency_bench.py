@@ -33,3 +33,20 @@ def test_states_are_answered_by_cycles_with_their_stamp_and_watchdog_cycles_are_
     latency = {10: 2.5, 20: 21.0, 40: 3.0, 35: 1.0}    # 35: a watchdog cycle, stamped with its own time
     cycles, no_cycle, late = answered_states(states, latency, 20.0)
     assert (cycles, no_cycle, late) == ([10, 20, 40], [30], [20])
+
+
+def test_stages_run_from_one_nodes_receive_to_the_next_and_skip_missing_samples():
+    from benchmarks.ros_latency import hops
+    ms = 1_000_000
+    s1, s2 = 1_000 * ms, 1_020 * ms      # two odometry stamps, ns
+    received = {"path_preprocessor": {s1: s1 + 1 * ms, s2: s2 + 2 * ms},
+                "mpc_solver": {s1: s1 + 2 * ms, s2: s2 + 4 * ms},
+                "wheel_angles": {s1: s1 + 5 * ms},                    # s2 not logged
+                "can_bridge": {s1: s1 + 6 * ms, s2: s2 + 9 * ms}}
+    latency = {s1: 7.0, s2: 12.0}        # ms from the stamp to the last frame
+    stages = hops([s1, s2], received, latency)
+    assert [stages[k]["samples"] for k in stages] == [2, 2, 1, 1, 2]
+    assert stages["plant -> path_preprocessor"]["median_ms"] == pytest.approx(1.5)
+    assert stages["mpc_solver -> wheel_angles"]["max_ms"] == pytest.approx(3.0)
+    assert stages["wheel_angles -> can_bridge"]["max_ms"] == pytest.approx(1.0)
+    assert stages["can_bridge -> last frame"]["median_ms"] == pytest.approx(2.0)
