@@ -9,11 +9,12 @@ tires.
 Rule: a ranking claim holds when the controller wins it (paired, same seed) on at least WIN_SHARE
 of the seeds; a bound holds when it holds on every seed. A paper claim that does not hold by this
 rule is checked as not holding, and docs/results.md says so: the tests fail when the outcome
-changes either way, and no outcome rests on one seed. Which claims fail was known before this file
-was written, from runs of the same code on the same seeds: the independent check of issue 13 (Case 3,
-first 40 s, seeds 0-3: FT-LTVMPC's lateral median -, +7, +67, +84 % against LTVMPC's) and the
-campaign of docs/results.md (Case 1 at 8 m/s with the stiffness x0.7, seeds 0-1: FT-LTVMPC's max
-lateral error 2.2x LTVMPC's).
+changes either way, and no outcome rests on one seed. With the paper's tube two claims failed
+(Case 3, first 40 s, seeds 0-3: FT-LTVMPC's lateral median -, +7, +67, +84 % against LTVMPC's;
+Case 1 at 8 m/s, stiffness x0.7, seeds 0-1: FT's max lateral error 2.2x LTVMPC's); the default
+nominal correction (T_c = 0.1 s; chosen on a sweep over seeds 0-3 that includes these runs,
+confirmed on seeds 4-7 of Cases 1-3 under four plant perturbations, docs/results.md) turned both,
+and the tests now check them as holding.
 """
 import numpy as np
 import pytest
@@ -105,12 +106,14 @@ def test_tube_variants_beat_ltvmpc_on_the_median_heading_error_in_case3(case3, n
     assert win_rate(case3, name, "ltvmpc", "heading_error_median_deg") >= WIN_SHARE
 
 
-def test_filtered_tube_does_not_beat_ltvmpc_on_the_median_lateral_error_in_case3(case3):
-    # the paper's -61.3 %: not reproduced (docs/results.md)
-    assert win_rate(case3, "ft-ltvmpc", "ltvmpc", "lateral_error_median_m") < WIN_SHARE
+def test_filtered_tube_beats_ltvmpc_on_the_median_lateral_error_in_case3(case3):
+    # the paper's claim (-61.3 %; ours smaller, docs/results.md); with the paper's tube (no nominal
+    # correction) it lost by this rule (win rate 0.25 on these seeds)
+    assert win_rate(case3, "ft-ltvmpc", "ltvmpc", "lateral_error_median_m") >= WIN_SHARE
 
 
-def test_filtered_tube_loses_on_the_max_lateral_error_with_softer_tires(case1_soft):
-    # issue 13's target (max within +10 % of LTVMPC's) is missed where the model is most wrong
+def test_filtered_tube_keeps_the_max_lateral_error_within_10_percent_with_softer_tires(case1_soft):
+    # issue 13's target where the model is most wrong; the paper's tube missed it on every seed
+    # (FT 2.2x LTVMPC's max)
     for by in case1_soft.values():
-        assert by["ft-ltvmpc"]["lateral_error_max_m"] > 1.1 * by["ltvmpc"]["lateral_error_max_m"]
+        assert by["ft-ltvmpc"]["lateral_error_max_m"] <= 1.1 * by["ltvmpc"]["lateral_error_max_m"]

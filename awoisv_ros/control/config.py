@@ -92,7 +92,7 @@ PARAM_DOCS = {
     'tube_reset_factor': ('-', 're-centre the nominal state when |e_i| > factor * tube half-width'),
     'nominal_correction_time': ('s',
         's, time constant with which the nominal state is pulled towards the measurement (x_bar += T/this e; '
-        "0 = off, the paper's tube)"),
+        "0 = off, the paper's tube; 0.1 measured best, docs/results.md)"),
     'max_tightening': ('-', '-, tube tightening capped at this fraction of each bound'),
     'kalman_process_var': ('m^2, rad^2, rad^2/s^2', 'Q_k diagonal'),
     'kalman_measurement_var': ('m^2, rad^2, rad^2/s^2', 'R_k diagonal (M_e^2)'),
@@ -153,7 +153,7 @@ class MpcConfig:
     k_e: tuple = (0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02)
     noise_bound: tuple = (0.0, 0.075, 0.022, 0.022, 0.009)
     tube_reset_factor: float = 3.0
-    nominal_correction_time: float = 0.0
+    nominal_correction_time: float = 0.1   # campaigns of docs/results.md ("Nominal correction"); 0: the paper's tube
     max_tightening: float = 0.5
     kalman_process_var: tuple = (1e-3, 1e-3, 3e-4, 3e-4, 3e-4)
     kalman_measurement_var: tuple = (0.0056, 0.0056, 0.00048, 0.00048, 0.000081)
