@@ -69,6 +69,8 @@ can_bridge:
     can_bitrate: 500000                      # [bit/s] nominal bit rate
     control_period: 0.02                     # [s] command period (watchdog time base)
     watchdog_periods: 3                      # [periods] commands older than this -> SafeStopReq + ERROR
+    # [periods] after a stale trip: fresh wheel commands in a row before driving again (SafeStopReq with the held angles until then)
+    rearm_periods: 5
     safe_deceleration: 2.0                   # [m/s^2] AccelLimit sent with a bridge-initiated safe stop
     can_security: none                       # [-] command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)
     can_key_file: ""                         # [-] AES-128 key file (32 hex digits) for can_security secoc

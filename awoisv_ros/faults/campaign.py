@@ -125,7 +125,19 @@ class CanListener(threading.Thread):
                 "safe_stop_cycles": len(safe), "undecodable": self.undecodable,
                 "drive_after_first_safe_stop": sum(1 for d in drive if d[0] > first_safe),
                 "interleaved_drive_cycles": interleaved_drive_cycles(labels),
+                "label_runs": label_runs(labels),
                 "max_speed_ref": max((abs(d[1]) for d in self.drive), default=0.0)}
+
+
+def label_runs(labels, limit: int = 60) -> str:
+    """The bus's drive/safe-stop sequence as runs, e.g. 'D52 S4 D401' (the first `limit` runs)."""
+    runs: list = []
+    for label in labels:
+        if runs and runs[-1][0] == label:
+            runs[-1][1] += 1
+        else:
+            runs.append([label, 1])
+    return " ".join(f"{label}{n}" for label, n in runs[:limit]) + (" ..." if len(runs) > limit else "")
 
 
 def interleaved_drive_cycles(labels, min_run: int = INTERLEAVE_MIN_RUN) -> int:

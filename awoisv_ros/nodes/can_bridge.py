@@ -3,7 +3,9 @@
 Each /awoisv/wheel_cmd is sent at once as one cycle (SteerCmd_Axle1..N, DriveCmd) with the
 latest speed command; a speed command older than the watchdog window, or no fresh wheel command
 for `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
-diagnostic), one cycle per period, until a fresh command comes. A wheel command already older
+diagnostic), one cycle per period, until `rearm_periods` fresh commands have come in a row (the
+first ones are answered with that SafeStopReq cycle too, so intermittent input cannot flicker drive
+cycles through the safe stop). A wheel command already older
 than the window when it arrives, or stamped outside the watchdog's stamp window, is never driven on
 (counted in stale_refused): late commands do not interleave drive cycles with the SafeStopReq ones.
 A command the DBC cannot carry (speed beyond SpeedRef's range, an acceleration limit beyond
@@ -37,6 +39,7 @@ from msg_bridge import (
 from msg_bridge.bus import SUPPORTED_INTERFACES
 from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
+from ..config_check import Limit
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import faults, qos
@@ -55,6 +58,8 @@ PARAMS = (
     Param("can_bitrate", 500000, "bit/s", "nominal bit rate", positive, "> 0"),
     Param("control_period", 0.02, "s", "command period (watchdog time base)", positive, "> 0"),
     Param("watchdog_periods", 3, "periods", "commands older than this -> SafeStopReq + ERROR", positive, "> 0"),
+    Param("rearm_periods", 5, "periods", "after a stale trip: fresh wheel commands in a row before driving "
+          "again (SafeStopReq with the held angles until then)", positive, "> 0", Limit("periods", 1, 1000)),
     Param("safe_deceleration", 2.0, "m/s^2", "AccelLimit sent with a bridge-initiated safe stop",
           lambda x: 0 < x <= ACCEL_LIMIT_MAX_MPS2, f"in (0, {ACCEL_LIMIT_MAX_MPS2:g}] (DBC AccelLimit range)"),
     Param("can_security", "none", "-", "command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)",
@@ -101,6 +106,8 @@ class CanBridgeNode(Node):
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("wheel_cmd",), p["control_period"], p["watchdog_periods"])
+        self.rearming = False    # after a stale trip, until rearm_periods fresh commands in a row
+        self.fresh_commands = 0
         self.diag = DiagnosticReporter(self, "can", p["diagnostics_period"])
         qos.subscription(self, qos.WHEEL_CMD, self._on_wheels)
         qos.subscription(self, qos.SPEED_CMD, self._on_speed)
@@ -171,6 +178,13 @@ class CanBridgeNode(Node):
             self.stale_refused += 1
             self._drop("wheel_cmd not driven on", refusal)
             return
+        if self.rearming:   # intermittent input must not flicker drive cycles through the safe stop
+            self.fresh_commands += 1
+            if self.fresh_commands < self.p["rearm_periods"]:
+                self._send(self.last_angles if self.last_angles is not None else self.held_angles,
+                           0.0, self.p["safe_deceleration"], True)
+                return
+            self.rearming = False
         if self.receive_log is not None:
             self.receive_log.add(stamp_ns, received_ns)
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
@@ -209,8 +223,10 @@ class CanBridgeNode(Node):
         self._read_bus()
         stale = self.watchdog.check(self._now())
         held = self.last_angles if self.last_angles is not None else self.held_angles
-        if stale and held is not None:
-            self._send(held, 0.0, self.p["safe_deceleration"], True)
+        if stale:
+            self.rearming, self.fresh_commands = True, 0
+            if held is not None:
+                self._send(held, 0.0, self.p["safe_deceleration"], True)
         counts = dict(cycles=self.cycles, safe_stop_cycles=self.safe_cycles, send_errors=self.send_errors,
                       dropped=self.drops.total, stale_trips=self.watchdog.trips, ecu_frames=self.ecu_frames,
                       refused=self.refused, rx_frames=self.rx_frames, rx_ignored=self.rx_ignored,
@@ -225,6 +241,9 @@ class CanBridgeNode(Node):
             self.diag.update(ERROR, f"command refused, SafeStopReq sent: {self._error}", **counts)
         elif stale:
             self.diag.update(ERROR, "wheel_cmd stale: holding angles, SafeStopReq", **counts)
+        elif self.rearming:
+            self.diag.update(ERROR, f"wheel_cmd fresh for {self.fresh_commands} of {self.p['rearm_periods']} "
+                                    "after a stale trip: holding angles, SafeStopReq", **counts)
         elif self._flood:
             self.diag.update(WARN, f"bus flood: more than {self.p['max_rx_frames']} frames in a period, "
                                    "reading bounded (rx_bound_hits)", **counts)

@@ -164,6 +164,24 @@ def _drive_frames(bus):
     return [decode_frame(f) for f in _drain(bus) if f.arbitration_id == 0x120]
 
 
+def test_bridge_drives_again_only_after_a_rearm_run_of_fresh_commands(ros, bridge):
+    """A fault campaign run with 10 % of /odom dropped put 2 drive cycles between SafeStopReq ones:
+    after its own stale trip the bridge drove on the first fresh command. Now the first
+    rearm_periods - 1 fresh commands after a trip are answered with SafeStopReq (held angles)."""
+    node, pubs, bus, _ = bridge
+    _command(ros, pubs, node)
+    assert ros.spin_until(lambda: node.watchdog.is_stale, 5.0)   # no command for the window: tripped
+    _drain(bus, 0.2)
+    answers = []
+    for _ in range(node.p["rearm_periods"] + 1):
+        cycles = node.cycles
+        _command(ros, pubs, node, angles=-ANGLES)
+        assert ros.spin_until(lambda: node.cycles > cycles, 5.0)
+        answers.append(_drive_frames(bus)[-1])
+    assert all(d.safe_stop and d.speed_mps == 0.0 for d in answers[:node.p["rearm_periods"] - 1])
+    assert not answers[-2].safe_stop and not answers[-1].safe_stop and answers[-1].speed_mps == pytest.approx(2.0)
+
+
 @pytest.mark.parametrize("speed, why", [
     ((25.0, 1.0, 0.0), "speed_mps = 25"),                 # beyond DriveCmd.SpeedRef (+-20 m/s)
     ((5.0, 12.0, 0.0), "accel_limit_mps2 = 12"),          # beyond DriveCmd.AccelLimit (10 m/s^2)
