@@ -513,6 +513,9 @@ def case_full_disk(ctx: Context) -> Verdict:
     return Verdict("clear-error", f"exit {r['exit']}: {r['tail'][-1][:160]}", r)
 
 
+ORPHAN_LIMIT = 30.0   # s: a node still running this long after the runner died is orphaned
+
+
 def case_runner_sigkill(ctx: Context) -> Verdict:
     out = ctx.out / "runs"
     proc = subprocess.Popen(_py("-m", "awoisv_ros.hil.runner", "--duration", "60", "--out", str(out), "--no-report"),
@@ -523,21 +526,29 @@ def case_runner_sigkill(ctx: Context) -> Verdict:
     proc.wait()
     run_dirs = sorted(out.glob("*"))
     run_dir = run_dirs[-1] if run_dirs else None
-    time.sleep(3.0)
-    orphans = _processes_with(str(run_dir)) if run_dir else []
+    # the nodes get SIGTERM when the runner dies (PR_SET_PDEATHSIG) and shut down in order (the
+    # recorder closes its bag): wait for that, bounded; one still running after the bound is orphaned
+    t_kill, orphans = time.monotonic(), []
+    while run_dir is not None and time.monotonic() - t_kill < ORPHAN_LIMIT:
+        orphans = _processes_with(str(run_dir))
+        if not orphans:
+            break
+        time.sleep(0.2)
+    gone_after = round(time.monotonic() - t_kill, 1)
     for pid in orphans:        # our own orphans: stop them
         try:
             os.kill(pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
     summary = bool(run_dir and (run_dir / "hil_summary.json").is_file())
-    ev = {"started": started, "run_dir": str(run_dir), "orphans_after_3s": len(orphans), "summary": summary}
+    ev = {"started": started, "run_dir": str(run_dir), "orphans_after_limit": len(orphans),
+          "nodes_gone_after_s": None if orphans else gone_after, "summary": summary}
     if orphans:
-        return Verdict("unsafe", f"{len(orphans)} node processes still running 3 s after the runner's SIGKILL "
-                                 f"(summary written: {summary})", ev)
+        return Verdict("unsafe", f"{len(orphans)} node processes still running {ORPHAN_LIMIT:.0f} s after the "
+                                 f"runner's SIGKILL (summary written: {summary})", ev)
     if not summary:
         return Verdict("data-loss", "no hil_summary.json after the runner's SIGKILL", ev)
-    return Verdict("clear-error", "nodes stopped with the runner, summary on disk", ev)
+    return Verdict("clear-error", f"nodes stopped with the runner ({gone_after} s after it), summary on disk", ev)
 
 
 def _wait_line(proc, *needles: str, limit: float) -> bool:
