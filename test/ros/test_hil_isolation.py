@@ -42,7 +42,11 @@ def test_overrides_route_can_and_time_per_mode(tmp_path):
     netns = overrides(opts, "netns", tmp_path)
     assert netns["can_bridge"]["ros__parameters"]["can_interface"] == "udp_multicast"
     assert netns["plant_simulator"]["ros__parameters"]["use_sim_time"] is False
-    assert netns["mpc_solver"]["ros__parameters"] == {"use_sim_time": True, "controller": "ltvmpc"}
+    # sim time: no receive-time stats files (they are real-time benchmark logs)
+    assert netns["mpc_solver"]["ros__parameters"] == {"use_sim_time": True, "controller": "ltvmpc", "stats_file": ""}
+    rt = overrides(HilOptions(scenario="case1", realtime=True), "netns", tmp_path)
+    for node in ("path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge"):
+        assert rt[node]["ros__parameters"]["stats_file"] == str(tmp_path / f"{node}_stats.json")
     inproc = overrides(opts, "inprocess", tmp_path)
     assert inproc["can_bridge"]["ros__parameters"]["can_interface"] == "virtual"
     assert inproc["can_bridge"]["ros__parameters"]["can_channel"] == \
