@@ -370,12 +370,14 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
         raise ConfigError(None, "--out", f"cannot create the run directory {run_dir}: {exc.strerror or exc}") from None
     check_params_files([nodes_file(), mpc_file(), over])   # bad configuration fails before any node starts
     env = isolation.ros_env(domain)
-    host_env = {False: two_hosts.host_env(env, vehicle=False), True: two_hosts.host_env(env, vehicle=True)} \
-        if opts.two_hosts else {False: env, True: env}
-    saved_env = {k: os.environ.get(k) for k in ("ROS_STATIC_PEERS", "FASTDDS_BUILTIN_TRANSPORTS")}
-    # the runner's monitor is on the controller host
-    os.environ.update({k: host_env[False][k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID",
-                                                       *(saved_env if opts.two_hosts else ()))})
+    if opts.two_hosts:
+        env = two_hosts.host_env(env)
+    # after a two-host run the runner's process is left as after a one-host run (LOCALHOST)
+    saved_env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                 "FASTDDS_BUILTIN_TRANSPORTS": os.environ.get("FASTDDS_BUILTIN_TRANSPORTS")}
+    # the runner's monitor (on the controller host) takes the nodes' DDS settings
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID",
+                                           "FASTDDS_BUILTIN_TRANSPORTS") if k in env})
     os.environ.pop("ROS_LOCALHOST_ONLY", None)
     from ..nodes.runtime import StopRequest  # rclpy: loaded here, not at import (--help stays fast)
 
@@ -426,7 +428,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                       else plant_priority if nodes == ["plant_simulator"] else 0)
             vehicle = vehicle_host is not None and set(nodes) <= set(two_hosts.VEHICLE_NODES)
             procs.start(name, _argv(nodes, [nodes_file(), mpc_file(), over]), extra, rt,
-                        netns=vehicle_host.netns if vehicle else None, env=host_env[vehicle])
+                        netns=vehicle_host.netns if vehicle else None)
             shm.observe(procs.pids())   # registered at once: a runner killed now leaves a record
         if not stop and not stop_reason:
             tracker_scheduling = ", ".join(sorted({scheduling(procs.procs[n].pid) for n in tracker_procs})) or "normal"
@@ -591,7 +593,7 @@ def main(argv=None) -> int:
                          f"tracker priority)")
     ap.add_argument("--two-hosts", action="store_true",
                     help="controller side (tracker nodes, runner) and vehicle side (plant_simulator, recorder) "
-                         "in two network namespaces joined by a veth pair: DDS by unicast peers, CAN as "
+                         "in two network namespaces joined by a veth pair: DDS discovery on that subnet only, CAN as "
                          "udp_multicast over the link (docs/ros.md 'Two hosts')")
     ap.add_argument("--timeout", type=float, help="wall-clock limit, s")
     ap.add_argument("--no-report", action="store_true",

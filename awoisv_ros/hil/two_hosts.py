@@ -8,10 +8,15 @@ with the runner, which is the controller host:
     path_preprocessor, mpc_solver,                   plant_simulator, recorder
     wheel_angles, can_bridge, runner   hc0 10.74.0.1/24 <--veth--> hv0 10.74.0.2/24
 
-DDS crosses the link by unicast peers: every process keeps ROS_AUTOMATIC_DISCOVERY_RANGE=
-LOCALHOST and gets the other host in ROS_STATIC_PEERS; FASTDDS_BUILTIN_TRANSPORTS=UDPv4 turns off
-Fast DDS's shared-memory transport (the two namespaces share /dev/shm, two machines would not), so
-all traffic between the hosts goes over the veth. CAN crosses it as python-can udp_multicast: each
+DDS crosses the link by discovery limited to that subnet: every process gets
+ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (multicast discovery, which here can reach only the veth
+subnet: each host routes 224.0.0.0/4 to its veth end and has no other interface but lo).
+Unicast static peers alone were not enough: Fast DDS sends a static peer's initial announcements
+to the ports of its first few participant ids only, and the two namespaces share /dev/shm and so
+one participant id counter, so a process could miss the other host's later participants (the
+runner's monitor missed the plant's /clock once). FASTDDS_BUILTIN_TRANSPORTS=UDPv4 turns off Fast
+DDS's shared-memory transport (two machines share no memory), so all traffic between the hosts
+goes over the veth. CAN crosses it as python-can udp_multicast: each
 host routes 224.0.0.0/4 to its veth end, so can_bridge's frames reach the plant's ECU over the link
 (and come back to local readers by multicast loop). Nothing is reachable beyond the two
 namespaces. The namespace, the veth pair and its routes vanish with the holder process.
@@ -35,10 +40,9 @@ def _holder_setup() -> None:   # the holder: its own network namespace, dies wit
     new_netns()
 
 
-def host_env(env: dict, vehicle: bool) -> dict:
-    """The DDS settings of one host's processes: the other host as unicast peer, UDP only."""
-    peer = CONTROLLER_ADDR if vehicle else VEHICLE_ADDR
-    return {**env, "ROS_STATIC_PEERS": peer, "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+def host_env(env: dict) -> dict:
+    """The DDS settings of both hosts' processes: discovery on the link's subnet, UDP only."""
+    return {**env, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
 
 
 @dataclass

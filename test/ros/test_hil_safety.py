@@ -19,7 +19,7 @@ pytestmark = pytest.mark.skipif(os.environ.get("AWOISV_PRIVATE_NETNS") != "1",
 
 pytest.importorskip("rclpy")
 
-from awoisv_ros.hil.processes import RUN_REGISTRY, SHM_DIR, _mapped_shm, clean_dead_runs  # noqa: E402
+from awoisv_ros.hil.processes import RUN_REGISTRY, SHM_DIR, _in_use, _mapped_shm, clean_dead_runs  # noqa: E402
 from awoisv_ros.hil.runner import HilOptions, finish_failure, run_hil  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -175,8 +175,13 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
         record = json.loads((RUN_REGISTRY / f"{runner.popen.pid}.json").read_text())
         left = [n for n in record["shm"] if (SHM_DIR / n).exists()]
         assert left, "the killed run left no shared-memory files: nothing to test"
+        # a port segment the run also mapped may belong to a live participant (this process's
+        # earlier tests): those stay, by design; every other file the run left goes
+        in_use = _in_use()
+        orphaned = [n for n in left if n not in in_use and n.replace("sem.", "", 1) not in in_use]
+        assert orphaned, "every file the killed run left is in use by a live process: nothing to test"
         removed = clean_dead_runs()
-        assert set(left) <= set(removed)
+        assert set(orphaned) <= set(removed)
         assert all((SHM_DIR / n).exists() for n in live_files)    # the live participant's files stay
         assert not (RUN_REGISTRY / f"{runner.popen.pid}.json").exists()
         summary = json.loads((run_dir / "hil_summary.json").read_text())

@@ -19,7 +19,8 @@ LINE_TIMEOUT = 600.0   # s, only a bound for a broken run (the machine may be lo
 
 
 def test_fifteen_seconds_on_two_hosts_cross_the_link(tmp_path):
-    before = {k: os.environ.get(k) for k in ("ROS_STATIC_PEERS", "FASTDDS_BUILTIN_TRANSPORTS")}
+    before = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",   # as any run leaves it
+              "FASTDDS_BUILTIN_TRANSPORTS": os.environ.get("FASTDDS_BUILTIN_TRANSPORTS")}
     result = run_hil(HilOptions(scenario="case3", duration=15.0, out=str(tmp_path), domain_id=91,
                                 report=False, two_hosts=True, timeout=LINE_TIMEOUT), log=lambda *a: None)
     assert result.ok and result.finished and result.failure == "", (result.failure, result.errors)
