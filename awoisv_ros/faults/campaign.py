@@ -129,14 +129,20 @@ class CanListener(threading.Thread):
                 "max_speed_ref": max((abs(d[1]) for d in self.drive), default=0.0)}
 
 
-def label_runs(labels, limit: int = 60) -> str:
-    """The bus's drive/safe-stop sequence as runs, e.g. 'D52 S4 D401' (the first `limit` runs)."""
+def _runs(labels) -> list:
+    """[label, count] of each run of equal labels, in order."""
     runs: list = []
     for label in labels:
         if runs and runs[-1][0] == label:
             runs[-1][1] += 1
         else:
             runs.append([label, 1])
+    return runs
+
+
+def label_runs(labels, limit: int = 60) -> str:
+    """The bus's drive/safe-stop sequence as runs, e.g. 'D52 S4 D401' (the first `limit` runs)."""
+    runs = _runs(labels)
     return " ".join(f"{label}{n}" for label, n in runs[:limit]) + (" ..." if len(runs) > limit else "")
 
 
@@ -144,12 +150,7 @@ def interleaved_drive_cycles(labels, min_run: int = INTERLEAVE_MIN_RUN) -> int:
     """Drive cycles ('D') in runs shorter than `min_run` cycles with safe-stop cycles ('S') on both
     sides: drive commands flickering through a safe stop (issue 11 item 2). A safe stop followed by
     a sustained run of drive cycles is a recovery (fresh input again), not counted."""
-    runs, count = [], 0
-    for label in labels:
-        if runs and runs[-1][0] == label:
-            runs[-1][1] += 1
-        else:
-            runs.append([label, 1])
+    runs, count = _runs(labels), 0
     for i in range(1, len(runs) - 1):
         label, n = runs[i]
         if label == "D" and n < min_run and runs[i - 1][0] == runs[i + 1][0] == "S":
