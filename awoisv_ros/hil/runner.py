@@ -336,11 +336,88 @@ def plant_rt_priority(tracker: int, requested: int | None) -> int:
 
 def run_hil(opts: HilOptions, log=print) -> HilResult:
     """Run one HIL scenario (see module doc); returns what happened (never raises on node faults).
-    In real time the run holds a CPU wake-up latency request while it lasts (hil/pm_qos.py)."""
+    In real time the run holds a CPU wake-up latency request while it lasts (hil/pm_qos.py).
+    A two-host run goes in a fresh interpreter (`_run_in_fresh_process`)."""
+    if opts.two_hosts and not _FRESH_PROCESS:
+        return _run_in_fresh_process(opts, log)
     with pm_qos.low_latency(opts.realtime and opts.low_latency) as request:
         if opts.realtime:
             log(f"awoisv-hil: CPU wake-up latency request: {request}")
         return _run_hil(opts, log, request)
+
+
+_FRESH_PROCESS = False   # True in the interpreter `_run_in_fresh_process` starts
+
+
+def _run_in_fresh_process(opts: HilOptions, log) -> HilResult:
+    """Run a two-host run in a new interpreter and return its result. Fast DDS takes the host's
+    network interfaces once, at a process's first participant: a monitor in a process that had
+    one before the controller's veth end existed announces no address on the link, and the
+    vehicle host never reaches it (the plant waited out its start-up, the runner got no /clock).
+    SIGINT/SIGTERM are passed on to the run, which stops in order; the run dies with this process."""
+    import pickle
+    import subprocess
+    from multiprocessing.connection import Connection
+
+    if resolve_mode(opts.can) != "netns":   # the same refusal as in the run, before any process starts
+        raise ValueError(f"two hosts: needs the private network namespace (--can auto where unshare is "
+                         f"permitted, or netns), not isolation {resolve_mode(opts.can)}")
+    read_fd, write_fd = os.pipe()
+    package_root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [package_root, os.environ.get("PYTHONPATH")]))}
+    code = f"from awoisv_ros.hil.runner import _fresh_process_main; _fresh_process_main({write_fd})"
+    child = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, pass_fds=(write_fd,), env=env)
+    os.close(write_fd)
+    previous = {sig: signal.signal(sig, lambda signum, frame: child.send_signal(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    conn = Connection(read_fd, writable=False)
+    try:
+        child.stdin.write(pickle.dumps(opts))
+        child.stdin.close()
+        while True:
+            try:
+                kind, value = conn.recv()
+            except EOFError:
+                break
+            if kind == "log":
+                log(value)
+            elif kind == "error":
+                raise ValueError(value)
+            else:
+                return value
+    finally:
+        conn.close()
+        child.wait()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if child.returncode in (-signal.SIGINT, -signal.SIGTERM):
+        raise KeyboardInterrupt
+    raise RuntimeError(f"two hosts: the run's process exited with code {child.returncode} and no result "
+                       f"(its output is above)")
+
+
+def _fresh_process_main(fd: int) -> None:
+    """The fresh interpreter's side of `_run_in_fresh_process`: options on stdin; the result, an
+    option error or the log lines go back over pipe `fd`; ends with its parent (SIGTERM: the run
+    stops in order)."""
+    import pickle
+    from multiprocessing.connection import Connection
+
+    from .processes import die_with_parent
+
+    global _FRESH_PROCESS
+    die_with_parent()
+    _FRESH_PROCESS = True
+    opts = pickle.loads(sys.stdin.buffer.read())
+    conn = Connection(fd, readable=False)
+    try:
+        result = run_hil(opts, log=lambda *parts: conn.send(("log", " ".join(map(str, parts)))))
+    except ValueError as exc:
+        conn.send(("error", str(exc)))
+    else:
+        conn.send(("result", result))
+    finally:
+        conn.close()
 
 
 def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
@@ -372,9 +449,6 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     env = isolation.ros_env(domain)
     if opts.two_hosts:
         env = two_hosts.host_env(env)
-    # after a two-host run the runner's process is left as after a one-host run (LOCALHOST)
-    saved_env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                 "FASTDDS_BUILTIN_TRANSPORTS": os.environ.get("FASTDDS_BUILTIN_TRANSPORTS")}
     # the runner's monitor (on the controller host) takes the nodes' DDS settings
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID",
                                            "FASTDDS_BUILTIN_TRANSPORTS") if k in env})
@@ -407,7 +481,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     t_fail = t_over = None
     cpu_start = None
     codes, cpu, removed = {}, {}, []
-    vehicle_host, link = None, {}
+    vehicle_host, link, host_errors = None, {}, []
     try:
         if opts.two_hosts and not stop:
             try:
@@ -514,12 +588,10 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                 link = vehicle_host.link_counters()
             except (OSError, ValueError, KeyError) as exc:
                 link = {"error": str(exc)}
-            vehicle_host.close()
-        for key, value in saved_env.items() if opts.two_hosts else ():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+            try:
+                vehicle_host.close()
+            except OSError as exc:
+                host_errors.append(f"two hosts: {exc} (one-host CAN in this namespace needs it)")
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     wall = time.monotonic() - t0
@@ -538,7 +610,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     result = HilResult(str(run_dir), str(run_dir / "bag"), mode, domain, finished, wall,
                        plant.get("sim_time_s", sim_time), codes, deaths,
                        [f"{k}: {v}" for k, v in sorted(monitor_errors.items())]
-                       + (["interrupted"] if stop else []) + stats_errors,
+                       + (["interrupted"] if stop else []) + host_errors + stats_errors,
                        removed, sorted(shm.candidates()), plant, cpu, latency, None, cpu_latency_request,
                        tracker_scheduling, plant_scheduling, "" if finished else failure, removed_dead,
                        hosts=2 if opts.two_hosts else 1, link=link)

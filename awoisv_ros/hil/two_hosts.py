@@ -19,7 +19,9 @@ DDS's shared-memory transport (two machines share no memory), so all traffic bet
 goes over the veth. CAN crosses it as python-can udp_multicast: each
 host routes 224.0.0.0/4 to its veth end, so can_bridge's frames reach the plant's ECU over the link
 (and come back to local readers by multicast loop). Nothing is reachable beyond the two
-namespaces. The namespace, the veth pair and its routes vanish with the holder process.
+namespaces. The namespace, the veth pair and its routes vanish with the holder process; the
+controller namespace's multicast route is put back as it was. Runs go in a fresh interpreter
+(hil/runner.py `_run_in_fresh_process`): Fast DDS lists a process's interfaces only once.
 """
 from __future__ import annotations
 
@@ -50,6 +52,8 @@ class VehicleHost:
     """The vehicle host's namespace and the veth link to it; `close()` removes both."""
 
     holder: subprocess.Popen
+    multicast_dev: str = ""   # the controller namespace's 224.0.0.0/4 route before, put back by close()
+    linked: bool = False      # the veth pair is ours (close() removes it)
 
     @property
     def netns(self) -> str:
@@ -65,14 +69,20 @@ class VehicleHost:
             raise OSError(f"cannot create the vehicle host's network namespace: {exc}") from None
         host = cls(holder)
         try:
+            before = json.loads(_ip("-j", "route", "show", "224.0.0.0/4") or "[]")
+            host.multicast_dev = before[0].get("dev", "") if before else ""
             _ip("link", "add", CONTROLLER_IF, "type", "veth", "peer", "name", VEHICLE_IF, "netns", str(holder.pid))
+            host.linked = True
             for netns, dev, addr in ((None, CONTROLLER_IF, CONTROLLER_ADDR), (host.netns, VEHICLE_IF, VEHICLE_ADDR)):
                 _ip("link", "set", "lo", "up", netns=netns)
                 _ip("addr", "add", f"{addr}/{PREFIX}", "dev", dev, netns=netns)
                 _ip("link", "set", dev, "up", netns=netns)
                 _ip("route", "replace", "224.0.0.0/4", "dev", dev, netns=netns)   # CAN over the link
         except BaseException:
-            host.close()
+            try:
+                host.close()
+            except OSError:   # the error that stopped the set-up is the one to report
+                pass
             raise
         return host
 
@@ -84,9 +94,18 @@ class VehicleHost:
                 "rx_packets": stats["rx"]["packets"], "rx_bytes": stats["rx"]["bytes"]}
 
     def close(self) -> None:
+        """Remove the vehicle host (its end of the link with it) and route multicast as before
+        (one-host CAN after a two-host run needs its route on lo); OSError if that fails."""
         if self.holder.poll() is None:
             self.holder.terminate()
             self.holder.wait()
+        if self.linked:
+            try:   # the veth goes with the holder's namespace, but maybe not at once
+                _ip("link", "del", CONTROLLER_IF)
+            except OSError:
+                pass
+        if self.multicast_dev:
+            _ip("route", "replace", "224.0.0.0/4", "dev", self.multicast_dev)
 
 
 def _ip(*args: str, netns: str | None = None) -> str:

@@ -4,10 +4,7 @@ are removed at the next start (never a live process's), the summary is written a
 SIGTERM during start-up stops the run cleanly and fails it. Skipped unless AWOISV_PRIVATE_NETNS=1."""
 import json
 import os
-import queue
 import signal
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -19,11 +16,10 @@ pytestmark = pytest.mark.skipif(os.environ.get("AWOISV_PRIVATE_NETNS") != "1",
 
 pytest.importorskip("rclpy")
 
+from hil_process import LINE_TIMEOUT, Runner, run_dir_of  # noqa: E402
+
 from awoisv_ros.hil.processes import RUN_REGISTRY, SHM_DIR, _in_use, _mapped_shm, clean_dead_runs  # noqa: E402
 from awoisv_ros.hil.runner import HilOptions, finish_failure, run_hil  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[2]
-LINE_TIMEOUT = 600.0   # s, only a bound for a broken run (the machine may be loaded): the tests wait on lines
 
 
 def test_finish_report_is_checked_against_the_scenario_end_and_the_runners_clock():
@@ -94,52 +90,12 @@ def test_odometry_samples_an_hour_ahead_do_not_end_the_run(tmp_path):
     assert summary["status"] == "finished"
 
 
-class Runner:
-    """awoisv-hil in its own process; `wait_line(text)` blocks until a line contains text."""
-
-    def __init__(self, out: Path, domain: int, *extra: str):
-        argv = [sys.executable, "-m", "awoisv_ros.hil.runner", "--can", "inprocess", "--no-report",
-                "--out", str(out), "--domain-id", str(domain), *extra]
-        self.popen = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=ROOT, text=True)
-        self.lines, self._queue = [], queue.Queue()
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self):
-        for line in self.popen.stdout:
-            self._queue.put(line)
-        self._queue.put(None)
-
-    def wait_line(self, text: str) -> str:
-        deadline = time.monotonic() + LINE_TIMEOUT
-        while time.monotonic() < deadline:
-            try:
-                line = self._queue.get(timeout=1.0)
-            except queue.Empty:
-                continue
-            assert line is not None, f"runner ended before {text!r}: {''.join(self.lines)}"
-            self.lines.append(line)
-            if text in line:
-                return line
-        raise AssertionError(f"no line with {text!r}: {''.join(self.lines)}")
-
-    def rest(self) -> str:
-        code = self.popen.wait(timeout=LINE_TIMEOUT)
-        while (line := self._queue.get(timeout=LINE_TIMEOUT)) is not None:
-            self.lines.append(line)
-        return code, "".join(self.lines)
-
-
 def _dead(pid: int) -> bool:
     """Process gone or a zombie (its parent, the killed runner, cannot reap it)."""
     try:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] in ("Z", "X")
     except OSError:
         return True
-
-
-def _run_dir(runner: Runner) -> Path:
-    line = next(text for text in runner.lines if "run dir" in text)
-    return Path(line.rsplit("run dir ", 1)[1].strip())
 
 
 def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(tmp_path):
@@ -158,7 +114,7 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
         assert live_files, "the bystander maps no Fast DDS file: nothing to protect"
         runner = Runner(tmp_path, 96, "--duration", "60")
         runner.wait_line("running (first plant state received)")
-        run_dir = _run_dir(runner)
+        run_dir = run_dir_of(runner)
         summary = json.loads((run_dir / "hil_summary.json").read_text())
         assert summary["status"] == "running" and summary["pid"] == runner.popen.pid
         record = json.loads((RUN_REGISTRY / f"{runner.popen.pid}.json").read_text())
@@ -194,7 +150,7 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
 def test_signal_to_the_runner_stops_the_run_cleanly_and_fails_it(tmp_path, sig, point):
     runner = Runner(tmp_path, 97, "--duration", "60")
     runner.wait_line(point)
-    run_dir = _run_dir(runner)
+    run_dir = run_dir_of(runner)
     runner.popen.send_signal(sig)
     code, out = runner.rest()
     assert code == 1 and "Traceback" not in out, out
