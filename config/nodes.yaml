@@ -71,6 +71,8 @@ can_bridge:
     watchdog_periods: 3                      # [periods] commands older than this -> SafeStopReq + ERROR
     # [periods] after a stale trip: fresh wheel commands in a row before driving again (SafeStopReq with the held angles until then)
     rearm_periods: 5
+    rearm_max_periods: 50                    # [periods] a trip within rearm_window of the last recovery doubles the re-arm run, up to this
+    rearm_window: 1.0                        # [s] trips closer than this to the last recovery escalate the re-arm run
     safe_deceleration: 2.0                   # [m/s^2] AccelLimit sent with a bridge-initiated safe stop
     can_security: none                       # [-] command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)
     can_key_file: ""                         # [-] AES-128 key file (32 hex digits) for can_security secoc

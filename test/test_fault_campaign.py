@@ -97,6 +97,8 @@ def test_replay_class_needs_a_rearm_run_with_plain_frames_and_never_acts_with_se
     ("SSDSSDSSDDSS", 4),            # drive flickering through a safe stop
     ("DDDDSDDDD", 0),               # one safe-stop cycle while driving: not a drive flicker
     ("SDS" * 10, 10),
+    ("DDDSSSSSDDDSSSSSSSSSSDDDDDDDD", 0),   # trips after full re-arm runs: new safe stops, escalated
+    ("DDDSSSSSDDDSSDDSSSSS", 2),            # ... but a drive run after a short safe stop is a flicker
 ])
 def test_interleaved_drive_cycles_are_short_drive_runs_between_safe_stops(labels, count):
     assert fc.interleaved_drive_cycles(list(labels)) == count

@@ -148,12 +148,15 @@ def label_runs(labels, limit: int = 60) -> str:
 
 def interleaved_drive_cycles(labels, min_run: int = INTERLEAVE_MIN_RUN) -> int:
     """Drive cycles ('D') in runs shorter than `min_run` cycles with safe-stop cycles ('S') on both
-    sides: drive commands flickering through a safe stop (issue 11 item 2). A safe stop followed by
-    a sustained run of drive cycles is a recovery (fresh input again), not counted."""
+    sides, where the safe stop before them was shorter than `min_run` too: drive commands flickering
+    through a safe stop (issue 11 item 2; stale or refused input driven on between SafeStopReq
+    cycles). A safe stop followed by a sustained run of drive cycles is a recovery, not counted; so
+    is a drive run after a full re-arm run (`min_run` safe-stop cycles, the bridge's and the ECU's
+    rearm): a new trip after a recovery is a new safe stop, which the bridge escalates (RearmGate)."""
     runs, count = _runs(labels), 0
     for i in range(1, len(runs) - 1):
         label, n = runs[i]
-        if label == "D" and n < min_run and runs[i - 1][0] == runs[i + 1][0] == "S":
+        if label == "D" and n < min_run and runs[i - 1][0] == runs[i + 1][0] == "S" and runs[i - 1][1] < min_run:
             count += n
     return count
 

@@ -5,7 +5,8 @@ latest speed command; a speed command older than the watchdog window, or no fres
 for `watchdog_periods` periods, makes the bridge send the held angles with SafeStopReq set (ERROR
 diagnostic), one cycle per period, until `rearm_periods` fresh commands have come in a row (the
 first ones are answered with that SafeStopReq cycle too, so intermittent input cannot flicker drive
-cycles through the safe stop). A wheel command already older
+cycles through the safe stop; a trip within `rearm_window` of the last recovery doubles the run,
+up to `rearm_max_periods`: watchdog.RearmGate). A wheel command already older
 than the window when it arrives, or stamped outside the watchdog's stamp window, is never driven on
 (counted in stale_refused): late commands do not interleave drive cycles with the SafeStopReq ones.
 A command the DBC cannot carry (speed beyond SpeedRef's range, an acceleration limit beyond
@@ -39,7 +40,7 @@ from msg_bridge import (
 from msg_bridge.bus import SUPPORTED_INTERFACES
 from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
-from ..config_check import Limit
+from ..config_check import ConfigError, Limit
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import faults, qos
@@ -47,7 +48,7 @@ from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
 from .params import Param, config_path, declare, one_of, positive
 from .runtime import main_for
 from .sample_log import receive_log
-from .watchdog import DropCounter, FreshnessWatchdog
+from .watchdog import DropCounter, FreshnessWatchdog, RearmGate
 
 PARAMS = (
     Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
@@ -60,6 +61,10 @@ PARAMS = (
     Param("watchdog_periods", 3, "periods", "commands older than this -> SafeStopReq + ERROR", positive, "> 0"),
     Param("rearm_periods", 5, "periods", "after a stale trip: fresh wheel commands in a row before driving "
           "again (SafeStopReq with the held angles until then)", positive, "> 0", Limit("periods", 1, 1000)),
+    Param("rearm_max_periods", 50, "periods", "a trip within rearm_window of the last recovery doubles the "
+          "re-arm run, up to this", positive, "> 0", Limit("periods", 1, 1000)),
+    Param("rearm_window", 1.0, "s", "trips closer than this to the last recovery escalate the re-arm run",
+          lambda x: 0 <= x < float("inf"), ">= 0"),
     Param("safe_deceleration", 2.0, "m/s^2", "AccelLimit sent with a bridge-initiated safe stop",
           lambda x: 0 < x <= ACCEL_LIMIT_MAX_MPS2, f"in (0, {ACCEL_LIMIT_MAX_MPS2:g}] (DBC AccelLimit range)"),
     Param("can_security", "none", "-", "command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)",
@@ -106,8 +111,10 @@ class CanBridgeNode(Node):
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("wheel_cmd",), p["control_period"], p["watchdog_periods"])
-        self.rearming = False    # after a stale trip, until rearm_periods fresh commands in a row
-        self.fresh_commands = 0
+        if p["rearm_max_periods"] < p["rearm_periods"]:
+            raise ConfigError(None, "rearm_max_periods", f"must be >= rearm_periods ({p['rearm_periods']}), "
+                              f"got {p['rearm_max_periods']}")
+        self.rearm = RearmGate(p["rearm_periods"], p["rearm_max_periods"], p["rearm_window"])
         self.diag = DiagnosticReporter(self, "can", p["diagnostics_period"])
         qos.subscription(self, qos.WHEEL_CMD, self._on_wheels)
         qos.subscription(self, qos.SPEED_CMD, self._on_speed)
@@ -178,13 +185,10 @@ class CanBridgeNode(Node):
             self.stale_refused += 1
             self._drop("wheel_cmd not driven on", refusal)
             return
-        if self.rearming:   # intermittent input must not flicker drive cycles through the safe stop
-            self.fresh_commands += 1
-            if self.fresh_commands < self.p["rearm_periods"]:
-                self._send(self.last_angles if self.last_angles is not None else self.held_angles,
-                           0.0, self.p["safe_deceleration"], True)
-                return
-            self.rearming = False
+        if not self.rearm.admit(now):   # intermittent input must not flicker drive cycles through the safe stop
+            self._send(self.last_angles if self.last_angles is not None else self.held_angles,
+                       0.0, self.p["safe_deceleration"], True)
+            return
         if self.receive_log is not None:
             self.receive_log.add(stamp_ns, received_ns)
         if self.speed is not None and abs(stamp_ns - self.speed[0]) <= self.timeout_ns:
@@ -224,14 +228,14 @@ class CanBridgeNode(Node):
         stale = self.watchdog.check(self._now())
         held = self.last_angles if self.last_angles is not None else self.held_angles
         if stale:
-            self.rearming, self.fresh_commands = True, 0
+            self.rearm.trip(self._now())
             if held is not None:
                 self._send(held, 0.0, self.p["safe_deceleration"], True)
         counts = dict(cycles=self.cycles, safe_stop_cycles=self.safe_cycles, send_errors=self.send_errors,
                       dropped=self.drops.total, stale_trips=self.watchdog.trips, ecu_frames=self.ecu_frames,
                       refused=self.refused, rx_frames=self.rx_frames, rx_ignored=self.rx_ignored,
                       rx_bound_hits=self.rx_bound_hits, stale_refused=self.stale_refused,
-                      stamps_refused=self.watchdog.refused)
+                      stamps_refused=self.watchdog.refused, rearm_escalations=self.rearm.escalations)
         if self.ecu is not None:
             e = self.ecu
             counts.update(ecu_state=e.state.name, ecu_fault=e.fault.name, ecu_rejected_checksum=e.rejected_checksum,
@@ -239,11 +243,11 @@ class CanBridgeNode(Node):
                           ecu_rejected_unknown=e.rejected_unknown, ecu_timeouts=e.timeouts)
         if self._error:
             self.diag.update(ERROR, f"command refused, SafeStopReq sent: {self._error}", **counts)
-        elif stale:
-            self.diag.update(ERROR, "wheel_cmd stale: holding angles, SafeStopReq", **counts)
-        elif self.rearming:
-            self.diag.update(ERROR, f"wheel_cmd fresh for {self.fresh_commands} of {self.p['rearm_periods']} "
-                                    "after a stale trip: holding angles, SafeStopReq", **counts)
+        elif stale or self.rearm.active:
+            again = (f" (intermittent: tripped again within {self.rearm.window:g} s of a recovery, re-arm run "
+                     f"{self.rearm.needed})" if self.rearm.needed > self.rearm.periods else "")
+            state = "stale" if stale else f"fresh for {self.rearm.fresh} of {self.rearm.needed} after a stale trip"
+            self.diag.update(ERROR, f"wheel_cmd {state}{again}: holding angles, SafeStopReq", **counts)
         elif self._flood:
             self.diag.update(WARN, f"bus flood: more than {self.p['max_rx_frames']} frames in a period, "
                                    "reading bounded (rx_bound_hits)", **counts)

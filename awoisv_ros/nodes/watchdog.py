@@ -130,3 +130,49 @@ class DropCounter:
     @property
     def total(self) -> int:
         return sum(self.counts.values())
+
+
+@dataclass
+class RearmGate:
+    """After a stale trip, an input is acted on again only once it has been fresh `needed` times in
+    a row (the first `needed - 1` are answered with the safe stop). A trip that comes within
+    `window` s (node clock) of the last recovery doubles `needed`, up to `max_periods`: a link that
+    keeps tripping stays in the safe stop longer instead of stuttering in and out of it; a trip
+    after a clean `window` needs `periods` again."""
+
+    periods: int = 5
+    max_periods: int = 50
+    window: float = 1.0
+    needed: int = 0
+    fresh: int = 0
+    active: bool = False
+    recovered_at: float | None = None
+    trips: int = 0
+    escalations: int = 0
+
+    def __post_init__(self) -> None:
+        if not (1 <= self.periods <= self.max_periods and self.window >= 0):
+            raise ValueError(f"rearm: 1 <= periods <= max_periods and window >= 0 s needed, got "
+                             f"{self.periods}, {self.max_periods}, {self.window}")
+        self.needed = self.needed or self.periods
+
+    def trip(self, t: float) -> None:
+        """The input is stale at node time `t` (s): a new trip, or the current one goes on (the
+        fresh run restarts)."""
+        if not self.active:
+            self.trips += 1
+            soon = self.recovered_at is not None and t - self.recovered_at < self.window
+            self.needed = min(2 * self.needed, self.max_periods) if soon else self.periods
+            self.escalations += soon
+            self.active = True
+        self.fresh = 0
+
+    def admit(self, t: float) -> bool:
+        """A fresh sample at node time `t` (s): True when it may be acted on."""
+        if not self.active:
+            return True
+        self.fresh += 1
+        if self.fresh < self.needed:
+            return False
+        self.active, self.recovered_at = False, t
+        return True

@@ -182,6 +182,33 @@ def test_bridge_drives_again_only_after_a_rearm_run_of_fresh_commands(ros, bridg
     assert not answers[-2].safe_stop and not answers[-1].safe_stop and answers[-1].speed_mps == pytest.approx(2.0)
 
 
+def test_a_trip_soon_after_a_recovery_doubles_the_rearm_run(ros, make_bridge, diags):
+    """The fault campaign's steer_cmd jitter tripped the bridge every few re-arms: stutter. A trip
+    within rearm_window of the last recovery (here 600 s: only the order of events counts) needs
+    twice the fresh run, and the diagnostic says the link is intermittent."""
+    node, pubs, bus, diag = make_bridge(rearm_window=600.0)
+    rearm = node.p["rearm_periods"]
+
+    def answers(n):
+        out = []
+        for _ in range(n):
+            cycles = node.cycles
+            _command(ros, pubs, node, angles=-ANGLES)
+            assert ros.spin_until(lambda: node.cycles > cycles, 5.0)
+            out.append(_drive_frames(bus)[-1].safe_stop)
+        return out
+
+    _command(ros, pubs, node)
+    for needed in (rearm, 2 * rearm):
+        assert ros.spin_until(lambda: node.watchdog.is_stale, 5.0)
+        _drain(bus, 0.2)
+        assert answers(needed) == [True] * (needed - 1) + [False], needed
+    assert node.rearm.escalations == 1
+    assert ros.spin_until(lambda: node.watchdog.is_stale, 5.0)
+    assert ros.spin_until(lambda: any("intermittent" in s.message and level_of(s) == ERROR
+                                      for s in diags(diag, "can_bridge")), 5.0)
+
+
 @pytest.mark.parametrize("speed, why", [
     ((25.0, 1.0, 0.0), "speed_mps = 25"),                 # beyond DriveCmd.SpeedRef (+-20 m/s)
     ((5.0, 12.0, 0.0), "accel_limit_mps2 = 12"),          # beyond DriveCmd.AccelLimit (10 m/s^2)

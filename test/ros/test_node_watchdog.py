@@ -1,7 +1,7 @@
 """Freshness watchdog and drop counter (ROS-free logic used by every node)."""
 import pytest
 
-from awoisv_ros.nodes.watchdog import DropCounter, FreshnessWatchdog, StampWindow
+from awoisv_ros.nodes.watchdog import DropCounter, FreshnessWatchdog, RearmGate, StampWindow
 
 
 def test_not_stale_before_armed_then_stale_after_three_periods():
@@ -82,3 +82,34 @@ def test_stamp_window_rejects_bad_limits():
         StampWindow(max_future=-1.0, max_age=1.0)
     with pytest.raises(ValueError):
         StampWindow(max_future=0.5, max_age=float("nan"))
+
+
+def _admitted(gate: RearmGate, t0: float, n: int, dt: float = 0.02) -> list[bool]:
+    return [gate.admit(t0 + k * dt) for k in range(n)]
+
+
+def test_rearm_gate_needs_a_fresh_run_and_escalates_on_trips_soon_after_recovery():
+    gate = RearmGate(periods=5, max_periods=20, window=1.0)
+    assert gate.admit(0.0)                                  # never tripped: acted on
+    gate.trip(1.0)
+    gate.trip(1.02)                                         # the same trip goes on: no new one
+    assert gate.trips == 1 and _admitted(gate, 1.04, 5) == [False] * 4 + [True]
+    gate.trip(1.5)                                          # 0.42 s after the recovery: intermittent
+    assert gate.needed == 10 and gate.escalations == 1
+    assert _admitted(gate, 1.52, 10) == [False] * 9 + [True]
+    gate.trip(2.0)
+    gate.trip(2.5)                                          # still in the safe stop: no escalation
+    assert gate.needed == 20 and _admitted(gate, 2.52, 3) == [False] * 3
+    gate.trip(2.6)                                          # a stale check restarts the fresh run
+    assert _admitted(gate, 2.62, 20) == [False] * 19 + [True]
+    gate.trip(3.0)
+    assert gate.needed == 20                                # capped at max_periods
+    assert _admitted(gate, 3.02, 20)[-1]
+    gate.trip(3.4 + 1.0)                                    # a clean window since the recovery: back to 5
+    assert gate.needed == 5 and gate.trips == 5
+
+
+def test_rearm_gate_rejects_bad_configuration():
+    for args in ((0, 5, 1.0), (6, 5, 1.0), (5, 50, -1.0), (5, 50, float("nan"))):
+        with pytest.raises(ValueError, match="rearm"):
+            RearmGate(*args)
