@@ -38,7 +38,7 @@ mpc_solver:
     k_e: [0.0, 0.35, 4.66, 0.05, 1.27, 0.0, 3.09, 2.12, 1.66, 0.02]  # 2x5 row-major, Table 3
     noise_bound: [0.0, 0.075, 0.022, 0.022, 0.009]  # M_e: disturbance box on [s, d, e_psi, beta, r]
     tube_reset_factor: 3.0         # re-centre the nominal state when |e_i| > factor * tube half-width
-    nominal_correction_time: 0.1   # s, time constant with which the nominal state is pulled towards the measurement (x_bar += T/this e; 0 = off, the paper's tube; 0.1 measured best, docs/results.md)
+    nominal_correction_time: 0.1   # s, time constant with which the nominal state is pulled towards the measurement (x_bar += T/this e; 0 = off, the paper's tube; 0.1 from the campaigns of docs/results.md)
     max_tightening: 0.5            # -, tube tightening capped at this fraction of each bound
     # filter (FT-LTVMPC)
     kalman_process_var: [0.001, 0.001, 0.0003, 0.0003, 0.0003]  # Q_k diagonal

@@ -92,7 +92,7 @@ PARAM_DOCS = {
     'tube_reset_factor': ('-', 're-centre the nominal state when |e_i| > factor * tube half-width'),
     'nominal_correction_time': ('s',
         's, time constant with which the nominal state is pulled towards the measurement (x_bar += T/this e; '
-        "0 = off, the paper's tube; 0.1 measured best, docs/results.md)"),
+        "0 = off, the paper's tube; 0.1 from the campaigns of docs/results.md)"),
     'max_tightening': ('-', '-, tube tightening capped at this fraction of each bound'),
     'kalman_process_var': ('m^2, rad^2, rad^2/s^2', 'Q_k diagonal'),
     'kalman_measurement_var': ('m^2, rad^2, rad^2/s^2', 'R_k diagonal (M_e^2)'),
