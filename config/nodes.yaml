@@ -43,6 +43,8 @@ mpc_solver:
     vehicle_file: ""                         # [-] vehicle YAML ('' = config/vehicle_4axle.yaml)
     watchdog_periods: 3                      # [periods] inputs older than this -> safe stop + ERROR
     rearm_periods: 5                         # [periods] after a stale trip: fresh watchdog checks in a row before stepping again
+    rearm_max_periods: 50                    # [periods] a trip within rearm_window of the last recovery doubles the re-arm run, up to this
+    rearm_window: 1.0                        # [s] trips closer than this to the last recovery escalate the re-arm run
     accel_limit: 1.0                         # [m/s^2] acceleration limit sent with the speed set-point
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
     stats_file: ""                           # [-] real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)

@@ -244,10 +244,8 @@ class CanBridgeNode(Node):
         if self._error:
             self.diag.update(ERROR, f"command refused, SafeStopReq sent: {self._error}", **counts)
         elif stale or self.rearm.active:
-            again = (f" (intermittent: tripped again within {self.rearm.window:g} s of a recovery, re-arm run "
-                     f"{self.rearm.needed})" if self.rearm.needed > self.rearm.periods else "")
             state = "stale" if stale else f"fresh for {self.rearm.fresh} of {self.rearm.needed} after a stale trip"
-            self.diag.update(ERROR, f"wheel_cmd {state}{again}: holding angles, SafeStopReq", **counts)
+            self.diag.update(ERROR, f"wheel_cmd {state}{self.rearm.note()}: holding angles, SafeStopReq", **counts)
         elif self._flood:
             self.diag.update(WARN, f"bus flood: more than {self.p['max_rx_frames']} frames in a period, "
                                    "reading bounded (rx_bound_hits)", **counts)

@@ -6,7 +6,9 @@ arrived; the outputs carry that stamp. Publishes the theta_R-beta_R command, the
 /awoisv/mpc_status in the pattern of Autoware's MPC solve checker. A watchdog on the node clock
 turns inputs older than `watchdog_periods` periods into a safe stop (held theta_R-beta_R,
 deceleration at `safe_deceleration`) with an ERROR diagnostic until the inputs have been fresh for
-`rearm_periods` watchdog checks in a row (flickering input cannot flicker the drive commands). A pair
+`rearm_periods` watchdog checks in a row (flickering input cannot flicker the drive commands; a
+trip within `rearm_window` of the last recovery doubles the run, up to `rearm_max_periods`:
+watchdog.RearmGate, as in can_bridge). A pair
 older than the watchdog window is never stepped on (its command would be a drive command from
 stale data): while inputs are stale or refused the only output is the watchdog's safe stop, one
 per control period. Inputs stamped outside [now - max_stamp_age, now + max_stamp_future] of the
@@ -19,7 +21,7 @@ from dataclasses import fields
 
 from rclpy.node import Node
 
-from ..config_check import Limit
+from ..config_check import ConfigError, Limit
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
 from ..control.config import CONTROLLER_NAMES, PARAM_DOCS
 from ..control.config import LIMITS as CONTROLLER_LIMITS
@@ -32,7 +34,7 @@ from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, config_path, declare, help_text, mpc_file, one_of, positive, stamp_window
 from .runtime import main_for
 from .sample_log import receive_log, write_receive_log
-from .watchdog import DropCounter, FreshnessWatchdog
+from .watchdog import DropCounter, FreshnessWatchdog, RearmGate
 
 
 def controller_params() -> tuple[Param, ...]:
@@ -56,6 +58,10 @@ NODE_PARAMS = (
     Param("watchdog_periods", 3, "periods", "inputs older than this -> safe stop + ERROR", positive, "> 0"),
     Param("rearm_periods", 5, "periods", "after a stale trip: fresh watchdog checks in a row before stepping again",
           positive, "> 0", Limit("periods", 1, 1000)),
+    Param("rearm_max_periods", 50, "periods", "a trip within rearm_window of the last recovery doubles the "
+          "re-arm run, up to this", positive, "> 0", Limit("periods", 1, 1000)),
+    Param("rearm_window", 1.0, "s", "trips closer than this to the last recovery escalate the re-arm run",
+          lambda x: 0 <= x < float("inf"), ">= 0"),
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
     Param("stats_file", "", "-", "real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)"),
@@ -94,8 +100,10 @@ class MpcSolverNode(Node):
         self.horizon = None     # (stamp_ns, HorizonData)
         self.last_solved_ns = None
         self.last_steer = (0.0, 0.0)
-        self.safe_stopping = False
-        self.fresh_checks = 0    # consecutive fresh watchdog checks since the last stale one
+        if self.p["rearm_max_periods"] < self.p["rearm_periods"]:
+            raise ConfigError(None, "rearm_max_periods", f"must be >= rearm_periods ({self.p['rearm_periods']}), "
+                              f"got {self.p['rearm_max_periods']}")
+        self.rearm = RearmGate(self.p["rearm_periods"], self.p["rearm_max_periods"], self.p["rearm_window"])
         self.controller_stop = ""
         self._speed_msg = self._steer_msg = None   # refilled each step (conversions.vector3_msg)
         self.steps = 0
@@ -165,7 +173,7 @@ class MpcSolverNode(Node):
         stamp_ns, stamp, state = self.frenet
         if self.horizon[0] != stamp_ns or stamp_ns == self.last_solved_ns:
             return
-        if self.safe_stopping:   # the watchdog's safe stop holds until its re-arm run of fresh checks
+        if self.rearm.active:   # the watchdog's safe stop holds until its re-arm run of fresh checks
             self.stale_refused += 1
             return
         if self.watchdog.too_old(stamp_ns * 1e-9, self._now()):
@@ -217,22 +225,21 @@ class MpcSolverNode(Node):
                       stamps_refused=self.watchdog.refused, controller=self.cfg.controller)
         if stale:
             self._publish_safe_stop()
-            if not self.safe_stopping:
+            if not self.rearm.active:
                 self.get_logger().error(f"stale input {', '.join(stale)}: safe stop")
-            self.safe_stopping, self.fresh_checks = True, 0
+            self.rearm.trip(now)
             cause = f" ({self._last_drop})" if self._last_drop else ""
-            self.diag.update(ERROR, f"stale input: {', '.join(stale)}{cause}; safe stop", **counts)
+            self.diag.update(ERROR, f"stale input: {', '.join(stale)}{cause}{self.rearm.note()}; safe stop",
+                             **counts)
             self._last_drop = ""
             return
-        if self.safe_stopping:   # steps resume after rearm_periods fresh checks in a row
-            self.fresh_checks += 1
-            if self.fresh_checks < self.p["rearm_periods"]:
+        if self.rearm.active:   # steps resume after the re-arm run of fresh checks in a row
+            if not self.rearm.admit(now):
                 self._publish_safe_stop()
-                self.diag.update(ERROR, f"inputs fresh for {self.fresh_checks} of {self.p['rearm_periods']} "
-                                        "periods after a stale trip; safe stop", **counts)
+                self.diag.update(ERROR, f"inputs fresh for {self.rearm.fresh} of {self.rearm.needed} periods after "
+                                        f"a stale trip{self.rearm.note()}; safe stop", **counts)
                 return
             self.get_logger().info("inputs fresh again: stepping")
-            self.safe_stopping = False
             self._try_step()
         if self.controller_stop:
             self.diag.update(ERROR, f"controller safe stop: {self.controller_stop}", **counts)

@@ -176,3 +176,9 @@ class RearmGate:
             return False
         self.active, self.recovered_at = False, t
         return True
+
+    def note(self) -> str:
+        """What a diagnostic adds while the re-arm run is escalated ('' otherwise)."""
+        if self.needed == self.periods:
+            return ""
+        return f" (intermittent: tripped again within {self.window:g} s of a recovery, re-arm run {self.needed})"

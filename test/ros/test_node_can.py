@@ -214,9 +214,11 @@ def test_a_trip_soon_after_a_recovery_doubles_the_rearm_run(ros, make_bridge, di
     ((5.0, 12.0, 0.0), "accel_limit_mps2 = 12"),          # beyond DriveCmd.AccelLimit (10 m/s^2)
     ((0.0, 15.0, 1.0), "accel_limit_mps2 = 15"),          # the tracker's safe stop with a large deceleration
 ])
-def test_bridge_refuses_unencodable_commands_with_safe_stop_at_the_normal_rate(ros, bridge, diags, speed, why):
-    """Issue 11 item 6: the bridge went silent (WARN only) on commands it could not encode."""
-    node, pubs, bus, diag = bridge
+def test_bridge_refuses_unencodable_commands_with_safe_stop_at_the_normal_rate(ros, make_bridge, diags, speed, why):
+    """Issue 11 item 6: the bridge went silent (WARN only) on commands it could not encode. A 10 s
+    watchdog: a stale trip during the pause below would answer the next commands by its re-arm run
+    before they reach the encoder (a race on a loaded machine, not what this test is about)."""
+    node, pubs, bus, diag = make_bridge(watchdog_periods=500)
     _command(ros, pubs, node)                       # a good cycle first: angles to hold
     _drain(bus, 1.0)
     for k in range(5):

@@ -140,19 +140,19 @@ def test_flickering_inputs_after_a_stale_trip_give_no_drive_command_until_the_re
     node, pubs, outs, path = _setup(ros, collect, watchdog_periods=10, rearm_periods=20)
     _send(ros, pubs, path, ros.now_ns())
     assert ros.spin_until(lambda: node.steps == 1, 10.0)
-    assert ros.spin_until(lambda: node.safe_stopping, 5.0)            # stale: tripped
+    assert ros.spin_until(lambda: node.rearm.active, 5.0)            # stale: tripped
     first = len(outs[qos.SPEED_CMD].msgs)
     for _ in range(3):
         for _ in range(2):
             _send(ros, pubs, path, ros.now_ns())
             ros.spin_for(0.02)
-        assert ros.spin_until(lambda: node.fresh_checks == 0 and node.safe_stopping, 5.0)   # stale again
+        assert ros.spin_until(lambda: node.rearm.fresh == 0 and node.rearm.active, 5.0)   # stale again
     flicker = outs[qos.SPEED_CMD].msgs[first:]
     assert flicker and all(m.vector.z == 1.0 for m in flicker) and node.steps == 1
     sent = 0
-    while node.safe_stopping and sent < 500:   # sustained input: re-arms after 20 fresh checks
+    while node.rearm.active and sent < 500:   # sustained input: re-arms after 20 fresh checks
         _send(ros, pubs, path, ros.now_ns())
         ros.spin_for(0.02)
         sent += 1
-    assert not node.safe_stopping and sent >= 5
+    assert not node.rearm.active and sent >= 5
     assert ros.spin_until(lambda: outs[qos.SPEED_CMD].last.vector.z == 0.0, 5.0)
