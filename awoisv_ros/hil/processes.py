@@ -256,6 +256,11 @@ class ShmTracker:
             self.seen |= {n for n in _mapped_shm(pid) if "fastrtps" in n or "fast_datasharing" in n}
         self._save()
 
+    def observe_runner(self) -> None:
+        """The runner's own files (its monitor's participant): a SIGKILLed runner leaves them too."""
+        self.seen |= {n for n in _mapped_shm(os.getpid()) if "fastrtps" in n or "fast_datasharing" in n}
+        self._save()
+
     def _save(self) -> None:
         state = (frozenset(self.seen), frozenset(self._pids))
         if self.registry is None or state == self._saved:

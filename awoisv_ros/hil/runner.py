@@ -512,6 +512,7 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
                     + ("" if tracker_scheduling.startswith("SCHED_FIFO") or not opts.rt_priority else
                        " (SCHED_FIFO needs root or an RLIMIT_RTPRIO)"))
             monitor = _Monitor(domain)
+            shm.observe_runner()
         t_progress = time.monotonic()
         while monitor is not None and not stop:
             monitor.spin(0.1)

@@ -118,6 +118,10 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
         summary = json.loads((run_dir / "hil_summary.json").read_text())
         assert summary["status"] == "running" and summary["pid"] == runner.popen.pid
         record = json.loads((RUN_REGISTRY / f"{runner.popen.pid}.json").read_text())
+        # the runner's own participant (its monitor) is in the record too: the fault campaign's
+        # runner_sigkill class left those two files behind
+        runner_files = {n for n in _mapped_shm(runner.popen.pid) if "fastrtps" in n}
+        assert runner_files and runner_files <= set(record["shm"]), (runner_files, record["shm"])
         for pid, _ in record["pids"]:   # SIGKILL every process of the run, the nodes first
             try:
                 os.kill(pid, signal.SIGKILL)
