@@ -5,13 +5,9 @@ traceback and the recorder's bag is complete (the HIL tests stop spinning nodes 
 points are found by waiting on the process's output lines, not by sleeping. Also: a 50k-pose
 Path does not make path_preprocessor fail at shutdown (item 14)."""
 import os
-import queue
 import signal
-import subprocess
 import sys
-import threading
 import time
-from pathlib import Path
 
 import pytest
 
@@ -20,51 +16,26 @@ pytestmark = pytest.mark.skipif(os.environ.get("AWOISV_PRIVATE_NETNS") != "1",
 
 pytest.importorskip("rclpy")
 
+from process_lines import LineProcess  # noqa: E402
+
 from awoisv_ros.hil.isolation import ros_env  # noqa: E402
 
 DOMAIN_ID = 92
-ROOT = Path(__file__).resolve().parents[2]
 LINE_TIMEOUT = 60.0   # s, only a bound for a broken start-up: the tests wait on lines
 
 
-class NodeProcess:
-    """A node in its own process; `wait_line(text)` blocks until an output line contains text."""
+class NodeProcess(LineProcess):
+    """A node in its own process."""
 
     def __init__(self, module: str, *params: str, domain: int = DOMAIN_ID):
         argv = [sys.executable, "-m", f"awoisv_ros.nodes.{module}", "--ros-args"]
         for p in params:
             argv += ["-p", p]
-        self.popen = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, cwd=ROOT,
-                                      env=ros_env(domain), text=True)
-        self.lines: list[str] = []
-        self._queue: queue.Queue = queue.Queue()
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        for line in self.popen.stdout:
-            self._queue.put(line)
-        self._queue.put(None)
-
-    def wait_line(self, text: str) -> str:
-        deadline = time.monotonic() + LINE_TIMEOUT
-        while time.monotonic() < deadline:
-            try:
-                line = self._queue.get(timeout=1.0)
-            except queue.Empty:
-                continue
-            if line is None:
-                raise AssertionError(f"process ended before {text!r}: {''.join(self.lines)}")
-            self.lines.append(line)
-            if text in line:
-                return line
-        raise AssertionError(f"no line with {text!r} within {LINE_TIMEOUT} s: {''.join(self.lines)}")
+        super().__init__(argv, env=ros_env(domain), timeout=LINE_TIMEOUT)
 
     def finish(self, sig) -> tuple[int, str]:
         self.popen.send_signal(sig)
-        code = self.popen.wait(timeout=LINE_TIMEOUT)
-        while (line := self._queue.get(timeout=LINE_TIMEOUT)) is not None:
-            self.lines.append(line)
-        return code, "".join(self.lines)
+        return self.rest()
 
 
 NODES = {   # node -> (parameters, its start-up line: logged before its subscriptions exist or at the end)
