@@ -40,15 +40,15 @@ from msg_bridge import (
 from msg_bridge.bus import SUPPORTED_INTERFACES
 from msg_bridge.secoc import SECURITY_MODES, security_from_params
 
-from ..config_check import ConfigError, Limit
+from ..config_check import Limit
 from ..vehicle import VEHICLE_FILE, VehicleParams
 from . import conversions as cv
 from . import faults, qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
-from .params import Param, config_path, declare, one_of, positive
+from .params import REARM_ESCALATION_PARAMS, Param, config_path, declare, one_of, positive, rearm_gate
 from .runtime import main_for
 from .sample_log import receive_log
-from .watchdog import DropCounter, FreshnessWatchdog, RearmGate
+from .watchdog import DropCounter, FreshnessWatchdog
 
 PARAMS = (
     Param("vehicle_file", "", "-", "vehicle YAML ('' = config/vehicle_4axle.yaml)",
@@ -61,10 +61,7 @@ PARAMS = (
     Param("watchdog_periods", 3, "periods", "commands older than this -> SafeStopReq + ERROR", positive, "> 0"),
     Param("rearm_periods", 5, "periods", "after a stale trip: fresh wheel commands in a row before driving "
           "again (SafeStopReq with the held angles until then)", positive, "> 0", Limit("periods", 1, 1000)),
-    Param("rearm_max_periods", 50, "periods", "a trip within rearm_window of the last recovery doubles the "
-          "re-arm run, up to this", positive, "> 0", Limit("periods", 1, 1000)),
-    Param("rearm_window", 1.0, "s", "trips closer than this to the last recovery escalate the re-arm run",
-          lambda x: 0 <= x < float("inf"), ">= 0"),
+    *REARM_ESCALATION_PARAMS,
     Param("safe_deceleration", 2.0, "m/s^2", "AccelLimit sent with a bridge-initiated safe stop",
           lambda x: 0 < x <= ACCEL_LIMIT_MAX_MPS2, f"in (0, {ACCEL_LIMIT_MAX_MPS2:g}] (DBC AccelLimit range)"),
     Param("can_security", "none", "-", "command frames: none (awoisv.dbc) | secoc (awoisv_secoc.dbc, MAC)",
@@ -111,10 +108,7 @@ class CanBridgeNode(Node):
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("wheel_cmd",), p["control_period"], p["watchdog_periods"])
-        if p["rearm_max_periods"] < p["rearm_periods"]:
-            raise ConfigError(None, "rearm_max_periods", f"must be >= rearm_periods ({p['rearm_periods']}), "
-                              f"got {p['rearm_max_periods']}")
-        self.rearm = RearmGate(p["rearm_periods"], p["rearm_max_periods"], p["rearm_window"])
+        self.rearm = rearm_gate(p)
         self.diag = DiagnosticReporter(self, "can", p["diagnostics_period"])
         qos.subscription(self, qos.WHEEL_CMD, self._on_wheels)
         qos.subscription(self, qos.SPEED_CMD, self._on_speed)

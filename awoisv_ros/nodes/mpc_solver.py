@@ -21,7 +21,7 @@ from dataclasses import fields
 
 from rclpy.node import Node
 
-from ..config_check import ConfigError, Limit
+from ..config_check import Limit
 from ..control import MeasuredState, MpcConfig, SolveStatus, make_controller
 from ..control.config import CONTROLLER_NAMES, PARAM_DOCS
 from ..control.config import LIMITS as CONTROLLER_LIMITS
@@ -31,10 +31,22 @@ from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter, array_msg, status_msg
 from .hot_path import reusable
-from .params import STAMP_PARAMS, Param, config_path, declare, help_text, mpc_file, one_of, positive, stamp_window
+from .params import (
+    REARM_ESCALATION_PARAMS,
+    STAMP_PARAMS,
+    Param,
+    config_path,
+    declare,
+    help_text,
+    mpc_file,
+    one_of,
+    positive,
+    rearm_gate,
+    stamp_window,
+)
 from .runtime import main_for
 from .sample_log import receive_log, write_receive_log
-from .watchdog import DropCounter, FreshnessWatchdog, RearmGate
+from .watchdog import DropCounter, FreshnessWatchdog
 
 
 def controller_params() -> tuple[Param, ...]:
@@ -58,10 +70,7 @@ NODE_PARAMS = (
     Param("watchdog_periods", 3, "periods", "inputs older than this -> safe stop + ERROR", positive, "> 0"),
     Param("rearm_periods", 5, "periods", "after a stale trip: fresh watchdog checks in a row before stepping again",
           positive, "> 0", Limit("periods", 1, 1000)),
-    Param("rearm_max_periods", 50, "periods", "a trip within rearm_window of the last recovery doubles the "
-          "re-arm run, up to this", positive, "> 0", Limit("periods", 1, 1000)),
-    Param("rearm_window", 1.0, "s", "trips closer than this to the last recovery escalate the re-arm run",
-          lambda x: 0 <= x < float("inf"), ">= 0"),
+    *REARM_ESCALATION_PARAMS,
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
     Param("stats_file", "", "-", "real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)"),
@@ -100,10 +109,7 @@ class MpcSolverNode(Node):
         self.horizon = None     # (stamp_ns, HorizonData)
         self.last_solved_ns = None
         self.last_steer = (0.0, 0.0)
-        if self.p["rearm_max_periods"] < self.p["rearm_periods"]:
-            raise ConfigError(None, "rearm_max_periods", f"must be >= rearm_periods ({self.p['rearm_periods']}), "
-                              f"got {self.p['rearm_max_periods']}")
-        self.rearm = RearmGate(self.p["rearm_periods"], self.p["rearm_max_periods"], self.p["rearm_window"])
+        self.rearm = rearm_gate(self.p)
         self.controller_stop = ""
         self._speed_msg = self._steer_msg = None   # refilled each step (conversions.vector3_msg)
         self.steps = 0

@@ -303,3 +303,22 @@ def stamp_window(values: dict):
     """The StampWindow of a node's declared STAMP_PARAMS values."""
     from .watchdog import StampWindow
     return StampWindow(values["max_stamp_future"], values["max_stamp_age"])
+
+
+# Escalation of the re-arm run after repeated stale trips (nodes/watchdog.py RearmGate); each node
+# declares its own `rearm_periods` before these
+REARM_ESCALATION_PARAMS = (
+    Param("rearm_max_periods", 50, "periods", "a trip within rearm_window of the last recovery doubles the "
+          "re-arm run, up to this", positive, "> 0", Limit("periods", 1, 1000)),
+    Param("rearm_window", 1.0, "s", "trips closer than this to the last recovery escalate the re-arm run",
+          lambda x: 0 <= x < float("inf"), ">= 0"),
+)
+
+
+def rearm_gate(values: dict):
+    """The RearmGate of a node's `rearm_periods` and REARM_ESCALATION_PARAMS values."""
+    from .watchdog import RearmGate
+    if values["rearm_max_periods"] < values["rearm_periods"]:
+        raise ConfigError(None, "rearm_max_periods", f"must be >= rearm_periods ({values['rearm_periods']}), "
+                          f"got {values['rearm_max_periods']}")
+    return RearmGate(values["rearm_periods"], values["rearm_max_periods"], values["rearm_window"])
