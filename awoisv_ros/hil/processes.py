@@ -240,6 +240,11 @@ def _alive(pid: int, start) -> bool:
     return start is not None and fields[0] not in ("Z", "X") and int(fields[19]) == start
 
 
+def _dds_files(pid: int) -> set[str]:
+    """The Fast DDS shared-memory files process `pid` maps."""
+    return {n for n in _mapped_shm(pid) if "fastrtps" in n or "fast_datasharing" in n}
+
+
 class ShmTracker:
     """Fast DDS shared-memory files used by our processes (observed while they run); with a
     `registry` file, the record survives the runner (see the module doc)."""
@@ -253,12 +258,12 @@ class ShmTracker:
     def observe(self, pids) -> None:
         for pid in pids:
             self._pids.setdefault(pid, process_start(pid))
-            self.seen |= {n for n in _mapped_shm(pid) if "fastrtps" in n or "fast_datasharing" in n}
+            self.seen |= _dds_files(pid)
         self._save()
 
     def observe_runner(self) -> None:
         """The runner's own files (its monitor's participant): a SIGKILLed runner leaves them too."""
-        self.seen |= {n for n in _mapped_shm(os.getpid()) if "fastrtps" in n or "fast_datasharing" in n}
+        self.seen |= _dds_files(os.getpid())
         self._save()
 
     def _save(self) -> None:

@@ -349,6 +349,12 @@ def run_hil(opts: HilOptions, log=print) -> HilResult:
 _FRESH_PROCESS = False   # True in the interpreter `_run_in_fresh_process` starts
 
 
+def _check_two_hosts(mode: str) -> None:
+    if mode != "netns":
+        raise ValueError("two hosts: needs the private network namespace (--can auto where unshare is "
+                         f"permitted, or netns), not isolation {mode}")
+
+
 def _run_in_fresh_process(opts: HilOptions, log) -> HilResult:
     """Run a two-host run in a new interpreter and return its result. Fast DDS takes the host's
     network interfaces once, at a process's first participant: a monitor in a process that had
@@ -359,9 +365,7 @@ def _run_in_fresh_process(opts: HilOptions, log) -> HilResult:
     import subprocess
     from multiprocessing.connection import Connection
 
-    if resolve_mode(opts.can) != "netns":   # the same refusal as in the run, before any process starts
-        raise ValueError(f"two hosts: needs the private network namespace (--can auto where unshare is "
-                         f"permitted, or netns), not isolation {resolve_mode(opts.can)}")
+    _check_two_hosts(resolve_mode(opts.can))   # before any process starts
     read_fd, write_fd = os.pipe()
     package_root = str(Path(__file__).resolve().parents[2])
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [package_root, os.environ.get("PYTHONPATH")]))}
@@ -424,9 +428,8 @@ def _run_hil(opts: HilOptions, log, cpu_latency_request: str) -> HilResult:
     from ..frenet import load_scenario
 
     mode = resolve_mode(opts.can)
-    if opts.two_hosts and mode != "netns":
-        raise ValueError("two hosts: needs the private network namespace (--can auto where unshare is "
-                         f"permitted, or netns), not isolation {mode}")
+    if opts.two_hosts:
+        _check_two_hosts(mode)
     if not 0 <= opts.rt_priority <= 99:
         raise ValueError(f"rt_priority: 0 (normal scheduling) or a SCHED_FIFO priority 1-99, got {opts.rt_priority}")
     plant_priority = plant_rt_priority(opts.rt_priority, opts.plant_rt_priority)
