@@ -11,13 +11,11 @@ with the runner, which is the controller host:
 DDS crosses the link by discovery limited to that subnet: every process gets
 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET (multicast discovery, which here can reach only the veth
 subnet: each host routes 224.0.0.0/4 to its veth end and has no other interface but lo).
-Unicast static peers alone were not enough: Fast DDS sends a static peer's initial announcements
-to the ports of its first few participant ids only, and the two namespaces share /dev/shm and so
-one participant id counter, so a process could miss the other host's later participants (the
-runner's monitor missed the plant's /clock once). FASTDDS_BUILTIN_TRANSPORTS=UDPv4 turns off Fast
-DDS's shared-memory transport (two machines share no memory), so all traffic between the hosts
-goes over the veth. CAN crosses it as python-can udp_multicast: each
-host routes 224.0.0.0/4 to its veth end, so can_bridge's frames reach the plant's ECU over the link
+(The first version used unicast static peers; the monitor's missed /clock in CI that they were
+dropped for came back with SUBNET, and most likely had the cause below, the interface list.)
+FASTDDS_BUILTIN_TRANSPORTS=UDPv4 turns off Fast DDS's shared-memory transport (two machines share
+no memory), so all traffic between the hosts goes over the veth. CAN crosses it as python-can
+udp_multicast: each host routes 224.0.0.0/4 to its veth end, so can_bridge's frames reach the plant's ECU over the link
 (and come back to local readers by multicast loop). Nothing is reachable beyond the two
 namespaces. The namespace, the veth pair and its routes vanish with the holder process; the
 controller namespace's multicast route is put back as it was. Runs go in a fresh interpreter
