@@ -38,7 +38,7 @@ from awoisv_ros.resources import config_file
 from benchmarks.ros_latency import missed_by_cause
 
 PERIOD_MS = 20.0
-PERIODIC_TOPICS = ("/odom", "/awoisv/ground_truth", "/awoisv/wheel_state", "/awoisv/frenet_state",
+PERIODIC_TOPICS = ("/odom", "/awoisv/ground_truth", "/awoisv/wheel_state",
                    "/awoisv/reference_horizon", "/awoisv/steer_cmd", "/awoisv/speed_cmd",
                    "/awoisv/mpc_status", "/awoisv/wheel_cmd")
 

@@ -47,7 +47,7 @@ mpc_solver:
     rearm_window: 1.0                        # [s] trips closer than this to the last recovery escalate the re-arm run
     accel_limit: 1.0                         # [m/s^2] acceleration limit sent with the speed set-point
     diagnostics_period: 0.5                  # [s] period of the /diagnostics status
-    stats_file: ""                           # [-] real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)
+    stats_file: ""                           # [-] real time: write the reference horizon receive times (JSON) here at shutdown ('' = off)
     max_stamp_future: 0.5                    # [s] refuse input stamped further ahead of the node clock (diagnosed)
     max_stamp_age: 2.0                       # [s] refuse input stamped further behind the node clock (diagnosed)
 wheel_angles:
@@ -103,8 +103,7 @@ plant_simulator:
     lockstep_timeout: 0.5                    # [s (wall)] sim mode: wait this long for a period's command, then count the period as dropped
     startup_timeout: 30.0                    # [s (wall)] wait at most this long for wait_for_topics (0: start at once)
     # [-] topics that need a publisher and subscribers before the run starts
-    wait_for_topics: [/awoisv/frenet_state, /awoisv/reference_horizon, /awoisv/steer_cmd, /awoisv/speed_cmd,
-                      /awoisv/wheel_cmd]
+    wait_for_topics: [/awoisv/reference_horizon, /awoisv/steer_cmd, /awoisv/speed_cmd, /awoisv/wheel_cmd]
     # [-] DDS subscribers each wait_for_topics topic needs before the run starts (the HIL runner: 2 when the tracker's nodes are separate processes, node and recorder)
     min_topic_subscribers: 1
     # [-] also wait until the recorder reports (/diagnostics, matched_topics) that it has matched a publisher of each wait_for_topics topic (the HIL runner: true, so the bag holds them from the first period)
@@ -125,7 +124,7 @@ recorder:
   ros__parameters:
     bag_path: ""                             # [-] new bag directory ('' = ./awoisv_<date>_<time>)
     # [-] topics to record (must be in the project topic table)
-    topics: [/odom, /awoisv/ground_truth, /awoisv/wheel_state, /clock, /awoisv/reference_path, /awoisv/frenet_state,
+    topics: [/odom, /awoisv/ground_truth, /awoisv/wheel_state, /clock, /awoisv/reference_path,
              /awoisv/reference_horizon, /awoisv/steer_cmd, /awoisv/speed_cmd, /awoisv/mpc_status,
              /awoisv/wheel_cmd, /awoisv/path_input, /diagnostics]
     # [-] key=value pairs stored in the bag's metadata.yaml custom_data (the HIL runner adds the scenario)

@@ -18,6 +18,7 @@ from .recover import BagError, mcap_file, scan_mcap
 from .writer import TYPESTORE
 
 _HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
+_FRENET_STATE_FIELDS = ("s", "d", "e_psi", "beta", "r", "v")   # point 0's effort (nodes/conversions.py)
 
 
 @dataclass
@@ -84,10 +85,16 @@ def _joint_state(m) -> dict:
 
 
 def _horizon(m) -> dict:
+    """Stage 0 of the reference (HORIZON_JOINTS) and the measured Frenet state, its fields named
+    measured_<field> (NaN when the message carries none)."""
     if tuple(m.joint_names) != _HORIZON_JOINTS or not m.points:
         raise ValueError("unexpected reference_horizon layout")
     first = np.asarray(m.points[0].positions, dtype=float)
-    return dict(zip(_HORIZON_JOINTS, first))
+    state = np.asarray(m.points[0].effort, dtype=float)
+    if state.size != len(_FRENET_STATE_FIELDS):
+        state = np.full(len(_FRENET_STATE_FIELDS), np.nan)
+    return {**dict(zip(_HORIZON_JOINTS, first)),
+            **{f"measured_{name}": value for name, value in zip(_FRENET_STATE_FIELDS, state)}}
 
 
 def _status(m) -> dict:
@@ -104,7 +111,7 @@ def _vector(m) -> dict:
 
 
 _DECODERS = {
-    "/odom": _odometry, "/awoisv/ground_truth": _odometry, "/awoisv/frenet_state": _odometry,
+    "/odom": _odometry, "/awoisv/ground_truth": _odometry,
     "/awoisv/wheel_state": _joint_state, "/awoisv/wheel_cmd": _joint_state,
     "/awoisv/reference_horizon": _horizon, "/awoisv/mpc_status": _status,
     "/awoisv/steer_cmd": _vector, "/awoisv/speed_cmd": _vector,

@@ -6,8 +6,8 @@ the scenario's reference path, heading error = e_psi - e_psi_ref(s) wrapped; the
 the scenario's stop rule (or the run's duration) ends the offline run. Steps whose ground-truth
 sample was lost (best-effort QoS) are left out and counted (`ground_truth_missing_steps`) as long
 as at least TRUTH_COVERAGE of the steps have one (the smoothness window then spans the gap).
-Otherwise, or without a known scenario, the measured Frenet state and the horizon's e_psi_ref
-are used instead (`error_source` says which). Metrics come from
+Otherwise, or without a known scenario, the measured Frenet state the reference horizon carries
+and its e_psi_ref are used instead (`error_source` says which). Metrics come from
 awoisv_ros.metrics.compute_metrics.
 """
 from __future__ import annotations
@@ -57,10 +57,10 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
     if use_truth:
         stamps = stamps[covered]
     if not use_truth:
-        frenet, horizon = run.get("/awoisv/frenet_state"), run.get("/awoisv/reference_horizon")
-        if frenet is None or horizon is None:
+        horizon = run.get("/awoisv/reference_horizon")
+        if horizon is None:
             raise ValueError(f"{run.path}: neither ground truth with a scenario nor measured Frenet state")
-        stamps = stamps[frenet.has(stamps) & horizon.has(stamps)]
+        stamps = stamps[horizon.has(stamps)]
     t = (stamps - t0_ns) * NS
     out = {"t": t, "stamp_ns": stamps, "error_source": source}
     if use_truth:
@@ -79,11 +79,13 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
         out.update(s=s_true, lateral=d, e_psi=e, e_psi_ref=e_ref, x=tr["x"], y=tr["y"],
                    v=np.copysign(np.hypot(tr["vx"], tr["vy"]), tr["vx"]))
     else:
-        fr, hz = frenet.at(stamps), horizon.at(stamps)
-        e_ref = hz["e_psi_ref"]
+        hz = horizon.at(stamps)
+        if np.isnan(hz["measured_d"]).any():
+            raise ValueError(f"{run.path}: /awoisv/reference_horizon carries no measured Frenet state "
+                             "(point 0's effort) and there is no ground truth with a scenario")
         keep = np.ones(stamps.size, dtype=bool)
-        out.update(s=fr["x"], lateral=fr["y"], e_psi=fr["yaw"], e_psi_ref=e_ref,
-                   v=np.copysign(np.hypot(fr["vx"], fr["vy"]), fr["vx"]))
+        out.update(s=hz["measured_s"], lateral=hz["measured_d"], e_psi=hz["measured_e_psi"],
+                   e_psi_ref=hz["e_psi_ref"], v=hz["measured_v"])
     out["heading_error"] = np.remainder(out["e_psi"] - out["e_psi_ref"] + math.pi, 2 * math.pi) - math.pi
     if duration is not None:
         keep &= t < duration - 1e-9

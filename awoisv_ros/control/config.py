@@ -28,6 +28,7 @@ LIMITS = {
     "slack_quadratic": _WEIGHT, "slack_linear": _WEIGHT,
     "osqp_eps_abs": Limit("-", 0.0, 1.0), "osqp_eps_rel": Limit("-", 0.0, 1.0),
     "osqp_max_iter": Limit("iterations", 1, 1_000_000), "accept_residual": Limit("-", 0.0, 1e3),
+    "osqp_scaling": Limit("iterations", 0, 100),
     "osqp_time_limit": Limit("s", 0.0, 10.0), "feedback_input_weight": Limit("-", 0.0, 1e9, lo_open=True),
     "feedback_integral_weight": _WEIGHT, "integral_limit": Limit("rad", 0.0, 10.0),
     "integral_leak_time": Limit("s", 0.0, 1e4), "k_e": Limit("rad/m, rad/rad, rad s/rad", -1e6, 1e6),
@@ -71,6 +72,8 @@ PARAM_DOCS = {
     'osqp_eps_abs': ('-', 'OSQP absolute tolerance'),
     'osqp_eps_rel': ('-', 'OSQP relative tolerance'),
     'osqp_max_iter': ('iterations', 'OSQP iteration cap'),
+    'osqp_scaling': ('iterations',
+        "OSQP's Ruiz equilibration iterations, rerun on every matrix update (0 = off; OSQP's own default 10)"),
     'accept_residual': ('-', 'accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this'),
     'osqp_time_limit': ('s',
         's, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap '
@@ -142,6 +145,7 @@ class MpcConfig:
     osqp_eps_abs: float = 1e-3
     osqp_eps_rel: float = 1e-3
     osqp_max_iter: int = 400
+    osqp_scaling: int = 10
     accept_residual: float = 0.01
     osqp_time_limit: float = 0.0
     qp_backend: str = "osqp-direct"

@@ -115,7 +115,7 @@ class LtvMpc:
                                   np.asarray(cfg.pf_diag), cfg.slack_quadratic, cfg.slack_linear)
         settings = dict(eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter,
                         time_limit=cfg.osqp_time_limit or 1e10, warm_starting=True, polishing=False,
-                        verbose=False, check_termination=5)
+                        verbose=False, check_termination=5, scaling=cfg.osqp_scaling)
         self.qp = MpcQp(self.n, vehicle.n_wheels, self._weights, settings, cfg.accept_residual, cfg.qp_backend)
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self._wheel_pos = vehicle.wheel_positions

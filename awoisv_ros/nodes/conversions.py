@@ -3,11 +3,11 @@
 Every `*_from_msg` raises MalformedMessage (a ValueError naming the field) for NaN/Inf, a wrong
 array size or unknown joint names, so nodes can drop the message and count it. Layouts of the
 standard messages used with a project meaning (docs/ros.md):
-- Frenet state, nav_msgs/Odometry in frame 'frenet': position.x = s (m), position.y = d (m, > 0
-  left), orientation = yaw e_psi (rad); twist (child base_link) = body velocity v (cos beta,
-  sin beta) (m/s) and yaw rate r (rad/s).
-- Reference horizon, trajectory_msgs/JointTrajectory: joint_names = HORIZON_JOINTS, point k holds
-  their values at MPC stage k, time_from_start = k * mpc_period.
+- Reference horizon, trajectory_msgs/JointTrajectory, one per odometry sample and the only
+  input of the controller: joint_names = HORIZON_JOINTS, point k holds their values at MPC stage
+  k, time_from_start = k * mpc_period; point 0's `effort` holds the measured Frenet state the
+  horizon was looked up for, FRENET_STATE_FIELDS (s, d (m, > 0 left), e_psi (rad), beta (rad),
+  r (rad/s), v (m/s)); the other points' effort is empty.
 - steer_cmd, geometry_msgs/Vector3Stamped: x = theta_R, y = beta_R (rad), z = 0.
 - speed_cmd, geometry_msgs/Vector3Stamped: x = speed set-point (m/s), y = acceleration limit
   (m/s^2, > 0), z = 1 for a safe stop (hold wheels, decelerate at y to standstill) else 0.
@@ -28,7 +28,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 NS = 1_000_000_000
 HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
-FRENET_FRAME = "frenet"
+FRENET_STATE_FIELDS = ("s", "d", "e_psi", "beta", "r", "v")   # the MeasuredState field order
 
 
 class MalformedMessage(ValueError):
@@ -132,36 +132,11 @@ def pose_from_odometry(msg: Odometry) -> Pose2D:
     return Pose2D(p.x, p.y, quaternion_yaw(q), t.linear.x, t.linear.y, t.angular.z)
 
 
-def frenet_msg(stamp: Time, s: float, d: float, e_psi: float, v: float, beta: float, r: float,
-               reuse: Odometry | None = None) -> Odometry:
-    """Frenet-state Odometry (layout in the module doc): s, d (m), e_psi (rad), speed v (m/s) at
-    sideslip beta (rad), yaw rate r (rad/s).
-
-    reuse: a message returned by an earlier call, refilled in place and returned; as for
-    horizon_msg, its publisher must be done with it.
-    """
-    vx, vy = v * math.cos(beta), v * math.sin(beta)
-    if reuse is None:
-        return odometry_msg(stamp, FRENET_FRAME, "base_link", s, d, e_psi, vx, vy, r)
-    reuse.header.stamp = stamp
-    _set_planar_state(reuse, s, d, e_psi, vx, vy, r)
-    return reuse
-
-
-def frenet_from_msg(msg: Odometry) -> tuple[float, float, float, float, float, float]:
-    """(s, d, e_psi, beta, r, v) of a Frenet-state message (the MeasuredState field order)."""
-    if msg.header.frame_id != FRENET_FRAME:
-        raise MalformedMessage(f"frenet_state header.frame_id: expected {FRENET_FRAME!r}, "
-                               f"got {msg.header.frame_id!r}")
-    pose = pose_from_odometry(msg)
-    v, beta = speed_and_sideslip(pose.vx, pose.vy)
-    return pose.x, pose.y, pose.psi, beta, pose.r, v
-
-
 # ---- reference horizon --------------------------------------------------------------------------
 @dataclass(frozen=True, eq=False)
 class HorizonData:
-    """Decoded reference horizon: arrays of the N+1 stages (units as in ReferenceHorizon), dt (s)."""
+    """Decoded reference horizon: arrays of the N+1 stages (units as in ReferenceHorizon), dt (s),
+    and the measured Frenet state it belongs to (FRENET_STATE_FIELDS order and units)."""
 
     s: np.ndarray
     kappa: np.ndarray
@@ -170,10 +145,13 @@ class HorizonData:
     v_cmd: np.ndarray
     psi_path: np.ndarray
     dt: float
+    state: tuple[float, float, float, float, float, float]
 
 
-def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajectory | None = None) -> JointTrajectory:
-    """JointTrajectory of a ReferenceHorizon plus the speed set-points v_cmd (m/s) per stage.
+def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, state,
+                reuse: JointTrajectory | None = None) -> JointTrajectory:
+    """JointTrajectory of a ReferenceHorizon plus the speed set-points v_cmd (m/s) per stage and
+    the measured Frenet state `state` (FRENET_STATE_FIELDS) in point 0's effort.
 
     reuse: a message returned by an earlier call, refilled in place and returned when it has the
     same stages (count and spacing); building the N+1 point objects is most of the cost of a new
@@ -194,6 +172,7 @@ def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, reuse: JointTrajecto
                       for k in range(stages)]
     for k, point in enumerate(msg.points):
         point.positions = values[k * width:(k + 1) * width]
+    msg.points[0].effort = array.array("d", state)
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
     return msg
@@ -213,12 +192,17 @@ def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
     table = np.frombuffer(b"".join(rows)).reshape(len(rows), width)
     if not np.isfinite(table).all():
         raise MalformedMessage("reference_horizon positions: NaN/Inf")
+    state = points[0].effort
+    if len(state) != len(FRENET_STATE_FIELDS):
+        raise MalformedMessage(f"reference_horizon points[0].effort: need the {len(FRENET_STATE_FIELDS)} "
+                               f"Frenet state values {list(FRENET_STATE_FIELDS)}, got {len(state)}")
+    _finite("reference_horizon Frenet state", *state)
     offsets = [p.time_from_start for p in points]
     times = [d.sec + 1e-9 * d.nanosec for d in offsets]   # s
     dt = times[1] - times[0]
     if dt <= 0.0 or any(abs(b - a - dt) > 1e-6 for a, b in zip(times, times[1:])):
         raise MalformedMessage("reference_horizon time_from_start: stages must be equally spaced")
-    return HorizonData(*table.T.copy(), dt=dt)
+    return HorizonData(*table.T.copy(), dt=dt, state=tuple(state))
 
 
 # ---- commands -----------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """The per-cycle speed tricks of the 50 Hz chain in one place, each with its contract and guard.
 
-1. Refilled messages. path_preprocessor (Frenet state, horizon) and mpc_solver (speed, steer
+1. Refilled messages. path_preprocessor (reference horizon) and mpc_solver (speed, steer
    commands) refill one message object per topic instead of building a new one each cycle.
    Contract: nobody else holds the object when it is refilled. Guard: `reusable(msg)` hands the
    object back for refilling only when the publishing node's attribute is its only holder

@@ -5,11 +5,11 @@ When several nodes are composed in one process (runtime.spin with more than one 
 topic whose publisher node is in the process is handed over directly to the subscribers in the
 same process: `publish()` calls the in-process callbacks synchronously with the same message
 object and sends the message on DDS (for the recorder and every other process), so a cycle
-odometry -> Frenet state -> solver -> wheel angles -> CAN runs without a DDS round trip per hop.
+odometry -> reference horizon -> solver -> wheel angles -> CAN runs without a DDS round trip per hop.
 Those in-process subscribers take no DDS subscription on that topic, so they see each message
 exactly once. Callbacks must not modify the message they receive, nor keep it after they return
-(a publisher may refill the same object for its next message: path_preprocessor's Frenet state
-and horizon, mpc_solver's speed and steer commands; a stamp object kept by a subscriber stays
+(a publisher may refill the same object for its next message: path_preprocessor's reference
+horizon, mpc_solver's speed and steer commands; a stamp object kept by a subscriber stays
 valid, as the refill assigns a new one).
 
 DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) and the garbage

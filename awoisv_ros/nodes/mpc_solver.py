@@ -1,15 +1,15 @@
-"""mpc_solver: the selected path-tracking controller, one step per Frenet state (50 Hz).
+"""mpc_solver: the selected path-tracking controller, one step per reference horizon (50 Hz).
 
-A step runs when the Frenet state and the reference horizon with the same stamp have both
-arrived; the outputs carry that stamp. Publishes the theta_R-beta_R command, the speed command
-(set-point from the reference, or a safe stop) and a per-cycle solver status on
+A step runs on each reference horizon message (the reference at the N+1 stages and the measured
+Frenet state it belongs to); the outputs carry its stamp. Publishes the theta_R-beta_R command,
+the speed command (set-point from the reference, or a safe stop) and a per-cycle solver status on
 /awoisv/mpc_status in the pattern of Autoware's MPC solve checker. A watchdog on the node clock
 turns inputs older than `watchdog_periods` periods into a safe stop (held theta_R-beta_R,
 deceleration at `safe_deceleration`) with an ERROR diagnostic until the inputs have been fresh for
 `rearm_periods` watchdog checks in a row (flickering input cannot flicker the drive commands; a
 trip within `rearm_window` of the last recovery doubles the run, up to `rearm_max_periods`:
-watchdog.RearmGate, as in can_bridge). A pair
-older than the watchdog window is never stepped on (its command would be a drive command from
+watchdog.RearmGate, as in can_bridge). A horizon older than the watchdog window is never
+stepped on (its command would be a drive command from
 stale data): while inputs are stale or refused the only output is the watchdog's safe stop, one
 per control period. Inputs stamped outside [now - max_stamp_age, now + max_stamp_future] of the
 node clock are refused (WARN, counted) and do not feed the watchdog.
@@ -73,7 +73,8 @@ NODE_PARAMS = (
     *REARM_ESCALATION_PARAMS,
     Param("accel_limit", 1.0, "m/s^2", "acceleration limit sent with the speed set-point", positive, "> 0"),
     Param("diagnostics_period", 0.5, "s", "period of the /diagnostics status", positive, "> 0"),
-    Param("stats_file", "", "-", "real time: write the Frenet state receive times (JSON) here at shutdown ('' = off)"),
+    Param("stats_file", "", "-",
+          "real time: write the reference horizon receive times (JSON) here at shutdown ('' = off)"),
     *STAMP_PARAMS,
 )
 
@@ -105,8 +106,7 @@ class MpcSolverNode(Node):
         self.controller = make_controller(self.cfg.controller, self.vehicle, self.cfg)
         self.get_logger().info(f"controller {self.cfg.controller}, N = {self.cfg.horizon}, "
                                f"T_mpc = {self.cfg.mpc_period} s (parameters: {mpc_file().name})")
-        self.frenet = None      # (stamp_ns, stamp, state tuple)
-        self.horizon = None     # (stamp_ns, HorizonData)
+        self.horizon = None     # (stamp_ns, stamp, HorizonData) of the last admitted horizon
         self.last_solved_ns = None
         self.last_steer = (0.0, 0.0)
         self.rearm = rearm_gate(self.p)
@@ -116,15 +116,14 @@ class MpcSolverNode(Node):
         self.failures = 0
         self.drops = DropCounter()
         self._last_drop = ""
-        self.watchdog = FreshnessWatchdog(("frenet_state", "reference_horizon"), self.cfg.control_period,
+        self.watchdog = FreshnessWatchdog(("reference_horizon",), self.cfg.control_period,
                                           self.p["watchdog_periods"], window=stamp_window(self.p))
-        self.stale_refused = 0   # pairs not stepped on: older than the watchdog window
+        self.stale_refused = 0   # horizons not stepped on: older than the watchdog window
         self.receive_log = receive_log(self.p["stats_file"], self.get_parameter("use_sim_time").value)
         self.diag = DiagnosticReporter(self, "solver", self.p["diagnostics_period"])
         self.steer_pub = qos.publisher(self, qos.STEER_CMD)
         self.speed_pub = qos.publisher(self, qos.SPEED_CMD)
         self.status_pub = qos.publisher(self, qos.MPC_STATUS)
-        qos.subscription(self, qos.FRENET_STATE, self._on_frenet)
         qos.subscription(self, qos.REFERENCE_HORIZON, self._on_horizon)
         self.create_timer(self.cfg.control_period, self._check_watchdog)
 
@@ -136,24 +135,8 @@ class MpcSolverNode(Node):
             self.get_logger().warning(f"dropped message ({reason}, {self.drops.counts[reason]} so far): {detail}")
         self._last_drop = reason
 
-    def _on_frenet(self, msg) -> None:
-        received_ns = time.time_ns()
-        try:
-            state = cv.frenet_from_msg(msg)
-        except cv.MalformedMessage as exc:
-            self._drop("malformed frenet_state", str(exc))
-            return
-        stamp_ns = cv.ns_from_stamp(msg.header.stamp)
-        refusal = self.watchdog.admit("frenet_state", stamp_ns * 1e-9, self._now())
-        if refusal:
-            self._drop("frenet_state stamp refused", refusal)
-            return
-        self.frenet = (stamp_ns, msg.header.stamp, state)
-        if self.receive_log is not None:
-            self.receive_log.add(stamp_ns, received_ns)
-        self._try_step()
-
     def _on_horizon(self, msg) -> None:
+        received_ns = time.time_ns()
         try:
             horizon = cv.horizon_from_msg(msg)
             if horizon.s.size < self.cfg.horizon + 1:
@@ -170,25 +153,26 @@ class MpcSolverNode(Node):
         if refusal:
             self._drop("reference_horizon stamp refused", refusal)
             return
-        self.horizon = (stamp_ns, horizon)
+        self.horizon = (stamp_ns, msg.header.stamp, horizon)
+        if self.receive_log is not None:
+            self.receive_log.add(stamp_ns, received_ns)
         self._try_step()
 
     def _try_step(self) -> None:
-        if self.frenet is None or self.horizon is None:
+        if self.horizon is None:
             return
-        stamp_ns, stamp, state = self.frenet
-        if self.horizon[0] != stamp_ns or stamp_ns == self.last_solved_ns:
+        stamp_ns, stamp, horizon = self.horizon
+        if stamp_ns == self.last_solved_ns:
             return
         if self.rearm.active:   # the watchdog's safe stop holds until its re-arm run of fresh checks
             self.stale_refused += 1
             return
         if self.watchdog.too_old(stamp_ns * 1e-9, self._now()):
             self.stale_refused += 1   # the watchdog's timer sends the safe stop, once per period
-            self._last_drop = "stale input: pair not stepped on"
+            self._last_drop = "stale input: horizon not stepped on"
             return
         self.last_solved_ns = stamp_ns
-        horizon = self.horizon[1]
-        cmd = self.controller.step(MeasuredState(*state), horizon)
+        cmd = self.controller.step(MeasuredState(*horizon.state), horizon)
         self.steps += 1
         if not cmd.solved:
             self.failures += 1
@@ -227,7 +211,7 @@ class MpcSolverNode(Node):
         now = self._now()
         stale = self.watchdog.check(now)
         counts = dict(steps=self.steps, solver_failures=self.failures, stale_trips=self.watchdog.trips,
-                      dropped=self.drops.total, stale_pairs_refused=self.stale_refused,
+                      dropped=self.drops.total, stale_horizons_refused=self.stale_refused,
                       stamps_refused=self.watchdog.refused, controller=self.cfg.controller)
         if stale:
             self._publish_safe_stop()

@@ -1,8 +1,9 @@
-"""path_preprocessor: reference path, Frenet state and reference horizon for the controller.
+"""path_preprocessor: reference path, and per odometry sample the reference horizon for the controller.
 
 Loads a scenario (or takes a nav_msgs/Path on /awoisv/path_input), publishes it latched on
-/awoisv/reference_path and, for every odometry sample, the Frenet state and the reference at the
-N+1 MPC stages, stamped with the odometry stamp (so downstream nodes pair them exactly). Reports
+/awoisv/reference_path and, for every odometry sample, one message: the reference at the N+1 MPC
+stages with the measured Frenet state it was looked up for, stamped with the odometry stamp
+(the controller's only input: one serialisation, transport and wake-up per state). Reports
 'finished' on /diagnostics when the scenario's stop rule (or `duration`) is met.
 
 Refused input (WARN diagnostic, counted, nothing published for it): odometry in another frame,
@@ -72,7 +73,6 @@ class PathPreprocessorNode(Node):
         self.receive_log = receive_log(p["stats_file"], self.get_parameter("use_sim_time").value)
         self.finished = False
         self._horizon_msg = None   # refilled each sample (conversions.horizon_msg)
-        self._frenet_msg = None    # refilled each sample (conversions.frenet_msg)
         self.drops = DropCounter()
         self._last_drop = ""
         self.watchdog = FreshnessWatchdog(("odom",), p["control_period"], p["watchdog_periods"],
@@ -80,7 +80,6 @@ class PathPreprocessorNode(Node):
         self.diag = DiagnosticReporter(self, "reference", p["diagnostics_period"])
         self.path_pub = qos.publisher(self, qos.REFERENCE_PATH)
         self.horizon_pub = qos.publisher(self, qos.REFERENCE_HORIZON)
-        self.frenet_pub = qos.publisher(self, qos.FRENET_STATE)
         if p["path_source"] == "scenario":
             scenario = load_scenario(p["scenario"], speed=p["speed"] or None)
             self.stop_rule = scenario.stop_rule(p["duration"])
@@ -169,13 +168,10 @@ class PathPreprocessorNode(Node):
         v, beta = cv.speed_and_sideslip(pose.vx, pose.vy)
         horizon = path.horizon(s, horizon_speed(v), p["mpc_period"], p["horizon"])
         v_cmd = path.speed_profile.command(horizon.s)
-        # Both messages are refilled in place unless a subscriber still holds them (hot_path.reusable)
+        # Refilled in place unless a subscriber still holds it (hot_path.reusable)
         self._horizon_msg = cv.horizon_msg(msg.header.stamp, p["frame_id"], horizon, v_cmd,
-                                         reuse=reusable(self._horizon_msg))
+                                           (s, d, e_psi, beta, pose.r, v), reuse=reusable(self._horizon_msg))
         self.horizon_pub.publish(self._horizon_msg)
-        self._frenet_msg = cv.frenet_msg(msg.header.stamp, s, d, e_psi, v, beta, pose.r,
-                                       reuse=reusable(self._frenet_msg))
-        self.frenet_pub.publish(self._frenet_msg)
         self.watchdog.admit("odom", stamp_ns * 1e-9, now)
         t_run = (stamp_ns - self.t_first_ns) * 1e-9
         if self.stop_rule.finished(s, t_run) and not self.finished:

@@ -84,7 +84,7 @@ PARAMS = (
           "then count the period as dropped", positive, "> 0"),
     Param("startup_timeout", 30.0, "s (wall)", "wait at most this long for wait_for_topics (0: start at once)",
           non_negative, ">= 0"),
-    Param("wait_for_topics", ["/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd",
+    Param("wait_for_topics", ["/awoisv/reference_horizon", "/awoisv/steer_cmd",
                               "/awoisv/speed_cmd", "/awoisv/wheel_cmd"], "-",
           "topics that need a publisher and subscribers before the run starts"),
     Param("min_topic_subscribers", 1, "-", "DDS subscribers each wait_for_topics topic needs before the run "

@@ -55,11 +55,9 @@ _TABLE = (
           "simulated time (sim-time mode only)"),
     Topic("/awoisv/reference_path", "nav_msgs/msg/Path", "latched", "path_preprocessor",
           "reference path (frame odom), pose orientation = path heading"),
-    Topic("/awoisv/frenet_state", "nav_msgs/msg/Odometry", "high_rate", "path_preprocessor",
-          "Frenet state: pose in frame 'frenet' x = s, y = d, yaw = e_psi; twist = body twist"),
     Topic("/awoisv/reference_horizon", "trajectory_msgs/msg/JointTrajectory", "high_rate",
           "path_preprocessor", "reference at the N+1 MPC stages (joints s, kappa, e_psi_ref, v_ref, "
-          "v_cmd, psi_path)"),
+          "v_cmd, psi_path) and, in point 0's effort, the measured Frenet state (s, d, e_psi, beta, r, v)"),
     Topic("/awoisv/steer_cmd", "geometry_msgs/msg/Vector3Stamped", "high_rate", "mpc_solver",
           "x = theta_R, y = beta_R (rad), z = 0"),
     Topic("/awoisv/speed_cmd", "geometry_msgs/msg/Vector3Stamped", "high_rate", "mpc_solver",
@@ -76,7 +74,7 @@ _TABLE = (
 TOPICS = {t.name: t for t in _TABLE}
 ODOM, WHEEL_STATE, CLOCK, REFERENCE_PATH = "/odom", "/awoisv/wheel_state", "/clock", "/awoisv/reference_path"
 GROUND_TRUTH = "/awoisv/ground_truth"
-FRENET_STATE, REFERENCE_HORIZON = "/awoisv/frenet_state", "/awoisv/reference_horizon"
+REFERENCE_HORIZON = "/awoisv/reference_horizon"
 STEER_CMD, SPEED_CMD, MPC_STATUS = "/awoisv/steer_cmd", "/awoisv/speed_cmd", "/awoisv/mpc_status"
 WHEEL_CMD, DIAGNOSTICS, PATH_INPUT = "/awoisv/wheel_cmd", "/diagnostics", "/awoisv/path_input"
 

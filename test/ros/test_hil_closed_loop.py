@@ -66,7 +66,7 @@ def test_hil_run_finishes_cleanly(case3_runs):
     assert hil.plant["missed_periods"] == 0 and hil.plant["timeouts"] == 0
     assert hil.plant["bad_checksum"] == hil.plant["bad_counter"] == 0
     run = read_run(hil.bag)
-    for topic in ("/odom", "/awoisv/ground_truth", "/awoisv/frenet_state", "/awoisv/reference_horizon",
+    for topic in ("/odom", "/awoisv/ground_truth", "/awoisv/reference_horizon",
                   "/awoisv/steer_cmd",
                   "/awoisv/wheel_cmd", "/awoisv/mpc_status", "/clock"):
         assert run.counts.get(topic, 0) >= DURATION / 0.02, topic
@@ -139,5 +139,5 @@ def test_composed_tracker_run_starts_without_waiting_out_the_startup_timeout(tmp
     run = read_run(result.bag)
     samples = run.counts["/odom"]
     assert samples >= 3.0 / 0.02
-    for topic in ("/awoisv/frenet_state", "/awoisv/reference_horizon", "/awoisv/steer_cmd", "/awoisv/wheel_cmd"):
+    for topic in ("/awoisv/reference_horizon", "/awoisv/steer_cmd", "/awoisv/wheel_cmd"):
         assert run.counts.get(topic, 0) >= samples - 1, topic  # recorded from the first period on

@@ -33,7 +33,7 @@ def test_only_topics_published_in_the_process_are_handed_over(composed):
     assert composed == {qos.WHEEL_CMD}           # steer_cmd comes from mpc_solver, outside
     tracker = intra_process.configure(["path_preprocessor", "mpc_solver", "wheel_angles", "can_bridge"],
                                       qos.TOPICS.values())
-    assert {qos.FRENET_STATE, qos.REFERENCE_HORIZON, qos.STEER_CMD, qos.SPEED_CMD, qos.WHEEL_CMD} <= tracker
+    assert {qos.REFERENCE_HORIZON, qos.STEER_CMD, qos.SPEED_CMD, qos.WHEEL_CMD} <= tracker
     assert qos.ODOM not in tracker and qos.DIAGNOSTICS not in tracker
     with_plant = intra_process.configure(["plant_simulator", "path_preprocessor"], qos.TOPICS.values())
     assert qos.ODOM not in with_plant            # published from the plant's own thread

@@ -20,37 +20,12 @@ def test_yaw_quaternion_round_trip(yaw):
     assert cv.quaternion_yaw(cv.yaw_quaternion(yaw)) == pytest.approx(yaw, abs=1e-12)
 
 
-@pytest.mark.parametrize("v, beta", [(5.0, 0.3), (-2.0, 0.2), (1.0, -1.2), (0.0, 0.0)])
-def test_frenet_state_round_trip(v, beta):
-    msg = cv.frenet_msg(cv.stamp_from_ns(40_000_000), 12.5, -0.3, 0.25, v, beta, 0.05)
-    s, d, e_psi, beta_out, r, v_out = cv.frenet_from_msg(msg)
-    assert (s, d, r) == pytest.approx((12.5, -0.3, 0.05))
-    assert e_psi == pytest.approx(0.25, abs=1e-12)
-    assert v_out == pytest.approx(v, abs=1e-12)
-    if v != 0.0:
-        assert beta_out == pytest.approx(beta, abs=1e-12)
-
-
-def test_frenet_state_and_command_messages_refilled_in_place_match_new_ones():
-    first = cv.frenet_msg(cv.stamp_from_ns(1), 1.0, 0.2, 0.1, 3.0, 0.1, 0.02)
-    kept_stamp = first.header.stamp
-    fresh = cv.frenet_msg(cv.stamp_from_ns(2), 12.5, -0.3, -0.25, 2.0, -0.2, 0.05)
-    refilled = cv.frenet_msg(cv.stamp_from_ns(2), 12.5, -0.3, -0.25, 2.0, -0.2, 0.05, reuse=first)
-    assert refilled is first and refilled == fresh   # rosidl messages compare field by field
-    assert cv.ns_from_stamp(kept_stamp) == 1   # a stamp kept by a subscriber is replaced, not written
+def test_command_messages_refilled_in_place_match_new_ones():
     vec = cv.vector3_msg(cv.stamp_from_ns(1), 1.0, 2.0, 1.0)
+    kept_stamp = vec.header.stamp
     refilled = cv.vector3_msg(cv.stamp_from_ns(2), 0.5, 0.25, 0.0, reuse=vec)
     assert refilled is vec and refilled == cv.vector3_msg(cv.stamp_from_ns(2), 0.5, 0.25, 0.0)
-
-
-def test_frenet_state_needs_frenet_frame_and_finite_values():
-    msg = cv.frenet_msg(cv.stamp_from_ns(0), 1.0, 0.0, 0.0, 1.0, 0.0, 0.0)
-    msg.header.frame_id = "odom"
-    with pytest.raises(cv.MalformedMessage, match="frame_id"):
-        cv.frenet_from_msg(msg)
-    msg = cv.frenet_msg(cv.stamp_from_ns(0), 1.0, float("nan"), 0.0, 1.0, 0.0, 0.0)
-    with pytest.raises(cv.MalformedMessage, match="not finite"):
-        cv.frenet_from_msg(msg)
+    assert cv.ns_from_stamp(kept_stamp) == 1   # a stamp kept by a subscriber is replaced, not written
 
 
 def test_odometry_rejects_inf_twist_and_unnormalised_quaternion():
@@ -63,50 +38,67 @@ def test_odometry_rejects_inf_twist_and_unnormalised_quaternion():
         cv.pose_from_odometry(msg)
 
 
-def test_horizon_round_trip_keeps_every_stage():
+STATE = (150.0, -0.3, 0.25, -0.2, 0.05, 5.0)   # s, d, e_psi, beta, r, v
+
+
+def test_horizon_round_trip_keeps_every_stage_and_the_measured_state():
     path = load_scenario("case3").path
     h = path.horizon(150.0, 5.0, 0.25, 20)
     v_cmd = np.linspace(5.0, 6.0, 21)
-    data = cv.horizon_from_msg(cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, v_cmd))
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, v_cmd, STATE)
+    data = cv.horizon_from_msg(msg)
     for name in ("s", "kappa", "e_psi_ref", "v_ref", "psi_path"):
         np.testing.assert_array_equal(getattr(data, name), getattr(h, name))
     np.testing.assert_array_equal(data.v_cmd, v_cmd)
     assert data.dt == pytest.approx(0.25, abs=1e-9)
+    assert data.state == STATE   # exact: float64 all the way
+    assert all(len(p.effort) == 0 for p in msg.points[1:])
 
 
 def test_horizon_message_refilled_in_place_matches_a_new_one():
     path = load_scenario("case3").path
-    first = cv.horizon_msg(cv.stamp_from_ns(1), "odom", path.horizon(10.0, 5.0, 0.25, 20), 5.0)
+    first = cv.horizon_msg(cv.stamp_from_ns(1), "odom", path.horizon(10.0, 5.0, 0.25, 20), 5.0, STATE)
+    kept_stamp = first.header.stamp
     h = path.horizon(150.0, 4.0, 0.25, 20)
-    fresh = cv.horizon_msg(cv.stamp_from_ns(2), "odom", h, 4.5)
-    refilled = cv.horizon_msg(cv.stamp_from_ns(2), "odom", h, 4.5, reuse=first)
+    state = (150.0, 0.1, -0.05, 0.02, 0.01, 4.0)
+    fresh = cv.horizon_msg(cv.stamp_from_ns(2), "odom", h, 4.5, state)
+    refilled = cv.horizon_msg(cv.stamp_from_ns(2), "odom", h, 4.5, state, reuse=first)
     assert refilled is first
     assert refilled == fresh   # rosidl messages compare field by field
+    assert cv.ns_from_stamp(kept_stamp) == 1   # a stamp kept by a subscriber is replaced, not written
     # another stage count or spacing: a new message, the old one untouched
-    other = cv.horizon_msg(cv.stamp_from_ns(3), "odom", path.horizon(150.0, 4.0, 0.2, 20), 4.5, reuse=first)
+    other = cv.horizon_msg(cv.stamp_from_ns(3), "odom", path.horizon(150.0, 4.0, 0.2, 20), 4.5, state, reuse=first)
     assert other is not first and other.points[1].time_from_start.nanosec == 200_000_000
-    shorter = cv.horizon_msg(cv.stamp_from_ns(3), "odom", path.horizon(150.0, 4.0, 0.25, 10), 4.5, reuse=first)
+    shorter = cv.horizon_msg(cv.stamp_from_ns(3), "odom", path.horizon(150.0, 4.0, 0.25, 10), 4.5, state, reuse=first)
     assert shorter is not first and len(shorter.points) == 11
     assert first == fresh
 
 
-def test_horizon_rejects_wrong_layout_nan_and_uneven_stages():
+def test_horizon_rejects_wrong_layout_nan_uneven_stages_and_a_missing_state():
     h = load_scenario("case3").path.horizon(10.0, 2.0, 0.25, 5)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
     msg.joint_names = ["kappa", "s", "e_psi_ref", "v_ref", "v_cmd", "psi_path"]
     with pytest.raises(cv.MalformedMessage, match="joint_names"):
         cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
     msg.points[3].positions[1] = float("nan")
     with pytest.raises(cv.MalformedMessage, match="NaN"):
         cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
     msg.points[4].positions = msg.points[4].positions[:5]
     with pytest.raises(cv.MalformedMessage, match="6 values per point"):
         cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
     msg.points[2].time_from_start.nanosec += 1000
     with pytest.raises(cv.MalformedMessage, match="equally spaced"):
+        cv.horizon_from_msg(msg)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
+    msg.points[0].effort = msg.points[0].effort[:5]
+    with pytest.raises(cv.MalformedMessage, match="Frenet state"):
+        cv.horizon_from_msg(msg)
+    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
+    msg.points[0].effort[1] = float("inf")
+    with pytest.raises(cv.MalformedMessage, match="not finite"):
         cv.horizon_from_msg(msg)
 
 

@@ -1,4 +1,4 @@
-"""mpc_solver node (rclpy, one process): pairing by stamp, outputs, watchdog safe stop, bad input."""
+"""mpc_solver node (rclpy, one process): one step per horizon, outputs, watchdog safe stop, bad input."""
 import pytest
 
 pytest.importorskip("rclpy")
@@ -21,7 +21,7 @@ def _setup(ros, collect, **params):
     node = ros.add(MpcSolverNode(context=ros.context, parameter_overrides=[
         Parameter(k, value=v) for k, v in params.items()]))
     test = ros.node("mpc_test")
-    pubs = {n: qos.publisher(test, n) for n in (qos.FRENET_STATE, qos.REFERENCE_HORIZON)}
+    pubs = {n: qos.publisher(test, n) for n in (qos.REFERENCE_HORIZON,)}
     outs = {n: collect(test, n) for n in (qos.STEER_CMD, qos.SPEED_CMD, qos.MPC_STATUS, qos.DIAGNOSTICS)}
     for p in pubs.values():
         ros.wait_matched(p)
@@ -33,26 +33,25 @@ def _setup(ros, collect, **params):
 
 @pytest.fixture
 def setup(ros, collect):
-    # a watchdog window of 10 periods (0.2 s): on a loaded machine a pair can reach the node more
-    # than the default 3 periods after its stamp, and the node must not step on such a pair
+    # a watchdog window of 10 periods (0.2 s): on a loaded machine a horizon can reach the node more
+    # than the default 3 periods after its stamp, and the node must not step on such a horizon
     return _setup(ros, collect, watchdog_periods=10)
 
 
-def _send(ros, pubs, path, t_ns, horizon_t_ns=None, state=STATE, dt=0.25):
+def _send(ros, pubs, path, t_ns, state=STATE, dt=0.25):
     s, d, e, beta, r, v = state
     h = path.horizon(s, v, dt, 20)
-    pubs[qos.REFERENCE_HORIZON].publish(cv.horizon_msg(cv.stamp_from_ns(horizon_t_ns or t_ns), "odom", h, 3.5))
-    pubs[qos.FRENET_STATE].publish(cv.frenet_msg(cv.stamp_from_ns(t_ns), s, d, e, v, beta, r))
+    pubs[qos.REFERENCE_HORIZON].publish(cv.horizon_msg(cv.stamp_from_ns(t_ns), "odom", h, 3.5, state))
     return h
 
 
-def test_one_step_per_matching_pair_with_the_controllers_output(ros, setup):
+def test_one_step_per_horizon_with_the_controllers_output(ros, setup):
     node, pubs, outs, path = setup
     NS = ros.now_ns()
     h = _send(ros, pubs, path, NS)
     assert ros.spin_until(lambda: len(outs[qos.MPC_STATUS]) == 1, 10.0)
     ros.spin_for(0.05)
-    # the step's outputs carry the pair's stamp (on a loaded machine the watchdog's safe stop, with
+    # the step's outputs carry the horizon's stamp (on a loaded machine the watchdog's safe stop, with
     # the node clock's stamp, may follow them before the test looks)
     steer, speed = ([m for m in outs[n].msgs if cv.ns_from_stamp(m.header.stamp) == NS]
                     for n in (qos.STEER_CMD, qos.SPEED_CMD))
@@ -66,8 +65,8 @@ def test_one_step_per_matching_pair_with_the_controllers_output(ros, setup):
     status = status_values(outs[qos.MPC_STATUS].last.status[0])
     assert status["status"] == "solved" and int(status["iterations"]) > 0
     assert float(status["solve_time_ms"]) > 0 and "feedback_error_d" in status
-    # a horizon with another stamp is not paired: no second step
-    _send(ros, pubs, path, NS + 20_000_000, horizon_t_ns=NS + 40_000_000)
+    # the same horizon again (a duplicate delivery) is not stepped on twice
+    _send(ros, pubs, path, NS)
     ros.spin_for(0.3)
     assert node.steps == 1
 
@@ -106,7 +105,7 @@ def test_stale_inputs_give_a_safe_stop_and_an_error_until_they_return(ros, setup
 
 
 def test_delayed_inputs_give_safe_stops_only_never_a_drive_command(ros, setup):
-    """/odom delayed 0.5 s (fault campaign: 0.1-1 s): every pair is older than the watchdog window.
+    """/odom delayed 0.5 s (fault campaign: 0.1-1 s): every horizon is older than the watchdog window.
     The node used to step on each one (drive commands) while its watchdog sent safe stops: both on
     the bus at twice the rate. Now no step runs and the only commands are the watchdog's."""
     node, pubs, outs, path = setup
@@ -126,7 +125,7 @@ def test_input_stamped_in_the_future_is_refused_and_cannot_hold_the_watchdog_fre
     _send(ros, pubs, path, ros.now_ns())
     assert ros.spin_until(lambda: node.steps == 1, 10.0)
     _send(ros, pubs, path, ros.now_ns() + 3600 * 10**9)        # 1 h ahead
-    assert ros.spin_until(lambda: node.drops.counts["frenet_state stamp refused"] == 1, 5.0)
+    assert ros.spin_until(lambda: node.drops.counts["reference_horizon stamp refused"] == 1, 5.0)
     assert node.steps == 1
     # nothing fresh after it: the watchdog goes stale (the future stamp did not feed it)
     assert ros.spin_until(lambda: len(outs[qos.SPEED_CMD]) and outs[qos.SPEED_CMD].last.vector.z == 1.0, 3.0)
@@ -135,7 +134,7 @@ def test_input_stamped_in_the_future_is_refused_and_cannot_hold_the_watchdog_fre
 
 def test_flickering_inputs_after_a_stale_trip_give_no_drive_command_until_the_rearm_run(ros, collect):
     """drop_odom_10pct of the fault campaign: inputs returning for a period or two between stale
-    spells made drive commands flicker through the safe stop. A burst of 2 pairs keeps the inputs
+    spells made drive commands flicker through the safe stop. A burst of 2 horizons keeps the inputs
     fresh for about 10 + 1 checks, fewer than rearm_periods = 20: no drive command."""
     node, pubs, outs, path = _setup(ros, collect, watchdog_periods=10, rearm_periods=20)
     _send(ros, pubs, path, ros.now_ns())

@@ -1,4 +1,4 @@
-"""path_preprocessor node (rclpy, one process): latched path, Frenet state and horizon per odometry,
+"""path_preprocessor node (rclpy, one process): latched path, one horizon with the Frenet state per odometry,
 bad odometry dropped, 'finished' report, path from a nav_msgs/Path topic; stamps bounded against
 the node clock, bounded and frame-checked topic paths (issue 11 items 1 and 14)."""
 import math
@@ -29,10 +29,9 @@ def _setup(ros, collect, **params):
         Parameter(k, value=v) for k, v in params.items()]))
     test = ros.node("pp_test")
     odom = qos.publisher(test, qos.ODOM)
-    outs = {n: collect(test, n) for n in (qos.FRENET_STATE, qos.REFERENCE_HORIZON, qos.DIAGNOSTICS)}
+    outs = {n: collect(test, n) for n in (qos.REFERENCE_HORIZON, qos.DIAGNOSTICS)}
     ros.wait_matched(odom)
-    for p in (node.frenet_pub, node.horizon_pub):
-        ros.wait_matched(p)
+    ros.wait_matched(node.horizon_pub)
     return node, test, odom, outs
 
 
@@ -55,18 +54,18 @@ def test_latched_path_reaches_a_late_subscriber(ros, collect):
         math.remainder(path.heading(path.length), 2 * math.pi), abs=1e-9)
 
 
-def test_frenet_state_and_horizon_per_odometry_with_its_stamp(ros, collect):
+def test_one_horizon_with_the_frenet_state_per_odometry_with_its_stamp(ros, collect):
     node, test, odom, outs = _setup(ros, collect)
     path = load_scenario("case3").path
     (x, y), psi = path.cartesian(30.0, 0.4), path.heading(30.0) + 0.1
     _odom(odom, 5 * NS, x, y, psi, vx=3.0, vy=0.3, r=0.02)
-    assert ros.spin_until(lambda: len(outs[qos.FRENET_STATE]) == 1 and len(outs[qos.REFERENCE_HORIZON]) == 1)
-    s, d, e_psi, beta, r, v = cv.frenet_from_msg(outs[qos.FRENET_STATE].last)
+    assert ros.spin_until(lambda: len(outs[qos.REFERENCE_HORIZON]) == 1)
+    msg = outs[qos.REFERENCE_HORIZON].last
+    assert cv.ns_from_stamp(msg.header.stamp) == 5 * NS
+    data = cv.horizon_from_msg(msg)
+    s, d, e_psi, beta, r, v = data.state
     assert (s, d, e_psi, r) == pytest.approx((30.0, 0.4, 0.1, 0.02), abs=1e-6)
     assert (v, beta) == pytest.approx((math.hypot(3.0, 0.3), math.atan(0.1)), abs=1e-12)
-    msg = outs[qos.REFERENCE_HORIZON].last
-    assert cv.ns_from_stamp(msg.header.stamp) == cv.ns_from_stamp(outs[qos.FRENET_STATE].last.header.stamp) == 5 * NS
-    data = cv.horizon_from_msg(msg)
     ref = path.horizon(s, v, 0.25, 20)
     np.testing.assert_allclose(data.kappa, ref.kappa, atol=1e-12)
     np.testing.assert_allclose(data.e_psi_ref, ref.e_psi_ref, atol=1e-12)
@@ -82,7 +81,7 @@ def test_bad_odometry_is_dropped_and_counted(ros, collect, diags):
     _odom(odom, 1 * NS, 1.0, 0.0, 0.0, ros=ros)                # older than the previous one
     assert ros.spin_until(lambda: node.drops.total == 3, 5.0)
     ros.spin_for(0.1)
-    assert len(outs[qos.FRENET_STATE]) == 1
+    assert len(outs[qos.REFERENCE_HORIZON]) == 1
     assert ros.spin_until(lambda: any(kv.key == "dropped" and kv.value == "3"
                                       for s in diags(outs[qos.DIAGNOSTICS], "path_preprocessor") for kv in s.values))
 
@@ -113,10 +112,10 @@ def test_path_from_the_topic(ros, collect):
     path_pub.publish(msg)
     assert ros.spin_until(lambda: node.path is not None)
     _odom(odom, 2 * NS, 5.0, 2.5, 0.0)
-    assert ros.spin_until(lambda: len(outs[qos.FRENET_STATE]) == len(outs[qos.REFERENCE_HORIZON]) == 1)
-    s, d, e_psi, *_ = cv.frenet_from_msg(outs[qos.FRENET_STATE].last)
-    assert (s, d, e_psi) == pytest.approx((5.0, 0.5, 0.0), abs=1e-6)
-    assert cv.horizon_from_msg(outs[qos.REFERENCE_HORIZON].last).v_cmd[0] == pytest.approx(1.5)
+    assert ros.spin_until(lambda: len(outs[qos.REFERENCE_HORIZON]) == 1)
+    data = cv.horizon_from_msg(outs[qos.REFERENCE_HORIZON].last)
+    assert data.state[:3] == pytest.approx((5.0, 0.5, 0.0), abs=1e-6)
+    assert data.v_cmd[0] == pytest.approx(1.5)
 
 
 def test_odometry_stamped_an_hour_ahead_is_refused_and_does_not_block_the_samples_after_it(ros, collect, diags):
@@ -130,8 +129,8 @@ def test_odometry_stamped_an_hour_ahead_is_refused_and_does_not_block_the_sample
     assert ros.spin_until(lambda: node.drops.counts["odometry stamp refused"] == 2, 5.0)
     for k in range(1, 4):                                       # sane samples go on being taken
         _odom(odom, ros.now_ns(), 1.0 + 0.1 * k, 0.0, 0.0, ros=ros)
-    assert ros.spin_until(lambda: len(outs[qos.FRENET_STATE]) == 4, 5.0)
-    stamps = [cv.ns_from_stamp(m.header.stamp) for m in outs[qos.FRENET_STATE].msgs]
+    assert ros.spin_until(lambda: len(outs[qos.REFERENCE_HORIZON]) == 4, 5.0)
+    stamps = [cv.ns_from_stamp(m.header.stamp) for m in outs[qos.REFERENCE_HORIZON].msgs]
     assert stamps[0] == t0 and all(t < t0 + 3600 * NS for t in stamps)
     assert not node.finished and node.watchdog.age("odom", node._now()) >= 0.0
     assert ros.spin_until(lambda: any("odometry stamp refused" in s.message
@@ -142,7 +141,7 @@ def test_odometry_is_taken_again_after_the_clock_jumped_back(ros, collect):
     node, test, odom, outs = _setup(ros, collect, max_stamp_future=0.5, max_stamp_age=2.0)
     node.last_stamp_ns = ros.now_ns() + 60 * NS    # left by a clock that has since jumped back 60 s
     _odom(odom, ros.now_ns(), 1.0, 0.0, 0.0, ros=ros)
-    assert ros.spin_until(lambda: len(outs[qos.FRENET_STATE]) == 1, 5.0)
+    assert ros.spin_until(lambda: len(outs[qos.REFERENCE_HORIZON]) == 1, 5.0)
 
 
 def _path_msg(n: int, frame: str = "odom") -> Path:
