@@ -49,6 +49,11 @@ def test_default_spec_covers_cases_1_to_3_with_ten_seeds_and_perturbations():
     ("campaign: {controllers: [ltvmpc], scenarios: [case3], baseline: nmpc}", "baseline"),
     ("campaign: {controllers: {x: {controller: ltvmpc, mpc: {horizon: 1}}}, scenarios: [case3]}", "horizon"),
     ("campaign: {controllers: [ltvmpc], scenarios: [nowhere]}", "scenarios.nowhere"),
+    # a parameter next to `controller` instead of under `mpc` was silently ignored: the run used
+    # the defaults under the variant's label
+    ("campaign: {controllers: {x: {controller: ltvmpc, osqp_scaling: 0}}, scenarios: [case3]}",
+     r"controllers\.x: unknown key\(s\) osqp_scaling"),
+    ("campaign: {controllers: [ltvmpc], scenarios: {c: {scenario: case3, sped: 2}}}", r"scenarios\.c: unknown key"),
 ])
 def test_bad_specs_are_refused_with_a_clear_error(tmp_path, text, message):
     path = tmp_path / "bad.yaml"

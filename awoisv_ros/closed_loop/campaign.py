@@ -173,6 +173,12 @@ def load_campaign(path: str | Path, quick: bool = False) -> Campaign:
                          "{controller: NAME, mpc: {overrides}}")
     for label, entry in raw.items():
         entry = entry or {}
+        if not isinstance(entry, dict):
+            raise ValueError(f"controllers.{label}: a mapping {{controller: NAME, mpc: {{overrides}}}}")
+        stray = sorted(set(entry) - {"controller", "mpc"})
+        if stray:   # e.g. a parameter written next to `controller` instead of under `mpc`
+            raise ValueError(f"controllers.{label}: unknown key(s) {', '.join(map(str, stray))} (keys: "
+                             "controller, mpc; config/mpc.yaml parameters go under mpc)")
         name = entry.get("controller", label)
         if name not in CONTROLLER_NAMES:
             raise ValueError(f"controllers.{label}: unknown controller {name!r} ({', '.join(CONTROLLER_NAMES)})")
@@ -191,6 +197,11 @@ def load_campaign(path: str | Path, quick: bool = False) -> Campaign:
         raise ValueError("scenarios: a list of scenario names or a mapping label -> {scenario: NAME, speed: V}")
     for label, entry in raw.items():
         entry = entry or {}
+        if not isinstance(entry, dict):
+            raise ValueError(f"scenarios.{label}: a mapping {{scenario: NAME, speed: V}}")
+        stray = sorted(set(entry) - {"scenario", "speed"})
+        if stray:
+            raise ValueError(f"scenarios.{label}: unknown key(s) {', '.join(map(str, stray))} (keys: scenario, speed)")
         speed = entry.get("speed")
         if speed is not None and not (isinstance(speed, (int, float)) and speed > 0):
             raise ValueError(f"scenarios.{label}.speed: a positive number (m/s)")

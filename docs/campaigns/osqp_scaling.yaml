@@ -7,9 +7,9 @@ campaign:
   baseline: ft-ltvmpc
   controllers:
     ft-ltvmpc: {controller: ft-ltvmpc}
-    ft-ltvmpc_scaling_0: {controller: ft-ltvmpc, osqp_scaling: 0}
+    ft-ltvmpc_scaling_0: {controller: ft-ltvmpc, mpc: {osqp_scaling: 0}}
     ltvmpc: {controller: ltvmpc}
-    ltvmpc_scaling_0: {controller: ltvmpc, osqp_scaling: 0}
+    ltvmpc_scaling_0: {controller: ltvmpc, mpc: {osqp_scaling: 0}}
   scenarios:
     case1_v8: {scenario: case1, speed: 8.0}
     case2: {scenario: case2}
