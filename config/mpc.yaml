@@ -26,7 +26,7 @@ mpc_solver:
     osqp_eps_abs: 0.001            # OSQP absolute tolerance
     osqp_eps_rel: 0.001            # OSQP relative tolerance
     osqp_max_iter: 400             # OSQP iteration cap
-    osqp_scaling: 10               # OSQP's Ruiz equilibration iterations, rerun on every matrix update (0 = off; OSQP's own default 10)
+    osqp_scaling: 0                # OSQP's Ruiz equilibration iterations, rerun on every matrix update (0 = off: 12 % of an FT-LTVMPC step, same closed loop, docs/campaigns/osqp_scaling.yaml; OSQP's own default 10)
     accept_residual: 0.01          # accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this
     osqp_time_limit: 0.0           # s, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap bounds the time)
     qp_backend: osqp-direct        # osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API (reference, same solutions)

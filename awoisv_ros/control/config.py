@@ -73,7 +73,8 @@ PARAM_DOCS = {
     'osqp_eps_rel': ('-', 'OSQP relative tolerance'),
     'osqp_max_iter': ('iterations', 'OSQP iteration cap'),
     'osqp_scaling': ('iterations',
-        "OSQP's Ruiz equilibration iterations, rerun on every matrix update (0 = off; OSQP's own default 10)"),
+        "OSQP's Ruiz equilibration iterations, rerun on every matrix update (0 = off: 12 % of an FT-LTVMPC "
+        "step, same closed loop, docs/campaigns/osqp_scaling.yaml; OSQP's own default 10)"),
     'accept_residual': ('-', 'accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this'),
     'osqp_time_limit': ('s',
         's, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap '
@@ -145,7 +146,7 @@ class MpcConfig:
     osqp_eps_abs: float = 1e-3
     osqp_eps_rel: float = 1e-3
     osqp_max_iter: int = 400
-    osqp_scaling: int = 10
+    osqp_scaling: int = 0
     accept_residual: float = 0.01
     osqp_time_limit: float = 0.0
     qp_backend: str = "osqp-direct"
