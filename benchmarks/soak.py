@@ -175,7 +175,9 @@ def soak(minutes: float, out_dir: Path, compose_tracker: bool, sample_period: fl
         "latency_samples": len(latency),
         "latency_median_ms": float(np.median(list(latency.values()))) if latency else None,
         "latency_p99_ms": float(np.percentile(list(latency.values()), 99)) if latency else None,
-        "rss": sampler.slopes(warmup), "bag": bag, "deaths": result.deaths, "errors": result.errors,
+        "rss": sampler.slopes(warmup),
+        "rss_samples": {name: [[round(t, 1), mb] for t, mb in rows] for name, rows in sampler.samples.items()},
+        "bag": bag, "deaths": result.deaths, "errors": result.errors,
         "load_average_1min": [round(load_before[0], 2), round(load_after[0], 2)], "cpus": os.cpu_count(),
         "run_dir": result.run_dir,
     }
