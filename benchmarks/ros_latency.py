@@ -29,7 +29,10 @@ computed by the controller:
   can_bridge's receive to the end of the CAN cycle (each tracker node logs its input receive
   times into its stats file in real time);
 - plant overruns (periods the plant published late), CPU per node and the load average.
-Targets (issue 4): median <= 3 ms, p99 <= 10 ms, zero missed periods.
+Targets (issue 12, TARGETS), printed next to each run's figures, for the latency from the /odom
+stamp and from odometry-in: one process per node median <= 3 ms, p99 <= 6 ms and no period
+missed because of the tracker (no cycle for a state, or a cycle later than the period); the
+composed tracker median <= 1.5 ms.
 """
 from __future__ import annotations
 
@@ -46,7 +49,26 @@ from awoisv_ros.bag.reader import read_run
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.runner import PLANT_RT_PRIORITY, TRACKER_RT_PRIORITY, HilOptions, run_hil
 
-TARGETS = {"median_ms": 3.0, "p99_ms": 10.0, "missed_periods": 0}
+TARGETS = {"one process per node": {"median_ms": 3.0, "p99_ms": 6.0, "missed_by_tracker": 0},
+           "tracker composed": {"median_ms": 1.5}}
+
+
+def target_checks(run: dict) -> list[dict]:
+    """The run's layout's TARGETS: {figure, target, value, met}, the latencies from the stamp and
+    from odometry-in each checked (the two-host runs against their layout's targets too)."""
+    layout = run["layout"].split(",")[0]
+    checks = []
+    for key, bound in TARGETS.get(layout, {}).items():
+        if key == "missed_by_tracker":
+            value = run["missed_periods_by_cause"]["no_cycle"] + run["missed_periods_by_cause"]["tracker_late"]
+            checks.append({"figure": "periods missed by the tracker", "target": bound, "value": value,
+                           "met": value <= bound})
+            continue
+        for source, lat in (("from the stamp", run["latency"]), ("from odometry-in", run["latency_from_odometry_in"])):
+            value = lat.get(key)
+            checks.append({"figure": f"latency {key.removesuffix('_ms')} {source} (ms)", "target": bound,
+                           "value": value, "met": value is not None and value <= bound})
+    return checks
 # A closed circuit (so the run lasts as long as asked: case3 ends after about 85 s): two 50 m
 # straights joined by 180 deg turns of R 25 m with 20 m clothoid entries and exits, 5 m/s.
 _TURN = [{"type": "clothoid", "length": 20.0, "kappa_start": 0.0, "kappa_end": 0.04},
@@ -246,11 +268,7 @@ def main(argv=None) -> int:
                             args.rt_priority, args.plant_rt_priority, progress=False if args.no_progress else None,
                             two_hosts=two))
     for r in runs:
-        for key, lat in (("meets_targets", r["latency"]),
-                         ("meets_targets_from_odometry_in", r["latency_from_odometry_in"])):
-            r[key] = bool(lat) and lat["median_ms"] <= TARGETS["median_ms"] and \
-                lat["p99_ms"] <= TARGETS["p99_ms"] and r["deadline_misses"] == TARGETS["missed_periods"] \
-                and r["missed_periods"] == TARGETS["missed_periods"]
+        r["targets"] = target_checks(r)
     report = {"targets": TARGETS, "runs": runs}
     out.write_text(json.dumps(report, indent=2))
     for r in runs:
@@ -269,6 +287,9 @@ def main(argv=None) -> int:
         print("  stages, median / p99 ms: " + "; ".join(
             f"{name} {st['median_ms']:.2f} / {st['p99_ms']:.2f}" for name, st in r["stages"].items() if st)
             + (f" (controller step {step['median_ms']:.2f} / {step['p99_ms']:.2f})" if step else ""))
+        for c in r["targets"]:
+            value = "n/a" if c["value"] is None else f"{c['value']:.2f}".rstrip("0").rstrip(".")
+            print(f"  target: {c['figure']} <= {c['target']:g}: {value} ({'met' if c['met'] else 'NOT met'})")
     print(f"written {out}")
     return 0
 

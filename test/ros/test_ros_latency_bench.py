@@ -3,6 +3,7 @@ import pytest
 
 pytest.importorskip("rclpy")   # benchmarks.ros_latency drives the HIL runner
 
+import benchmarks.ros_latency as rl  # noqa: E402
 from benchmarks.ros_latency import answered_states, missed_by_cause  # noqa: E402
 
 
@@ -50,3 +51,19 @@ def test_stages_run_from_one_nodes_receive_to_the_next_and_skip_missing_samples(
     assert stages["mpc_solver -> wheel_angles"]["max_ms"] == pytest.approx(3.0)
     assert stages["wheel_angles -> can_bridge"]["max_ms"] == pytest.approx(1.0)
     assert stages["can_bridge -> last frame"]["median_ms"] == pytest.approx(2.0)
+
+
+def test_targets_follow_the_layout_and_check_both_latency_sources():
+    cause = {"no_cycle": 0, "tracker_late": 1, "plant_published_late": 3, "can_delivery": 0}
+    separate = {"layout": "one process per node", "missed_periods_by_cause": cause,
+                "latency": {"median_ms": 2.5, "p99_ms": 6.5},
+                "latency_from_odometry_in": {"median_ms": 2.0, "p99_ms": 5.0}}
+    checks = {c["figure"]: c for c in rl.target_checks(separate)}
+    assert checks["latency median from the stamp (ms)"]["met"] and checks["latency p99 from odometry-in (ms)"]["met"]
+    assert not checks["latency p99 from the stamp (ms)"]["met"]
+    assert checks["periods missed by the tracker"]["value"] == 1 and not checks["periods missed by the tracker"]["met"]
+    composed = {"layout": "tracker composed, two hosts", "missed_periods_by_cause": cause,
+                "latency": {"median_ms": 1.6}, "latency_from_odometry_in": {}}
+    checks = rl.target_checks(composed)
+    assert [(c["figure"], c["met"]) for c in checks] == [("latency median from the stamp (ms)", False),
+                                                         ("latency median from odometry-in (ms)", False)]
