@@ -31,26 +31,4 @@ def test_reset_clears_state():
     f.update(np.ones(5), np.eye(5))
     f.reset()
     np.testing.assert_array_equal(f.output, np.zeros(5))
-    np.testing.assert_array_equal(f.x, np.zeros(5))
-
-
-def test_filter_steps_match_filterpys_kalman_filter_class():
-    """The functional predict/update steps give the KalmanFilter class's estimates (same
-    equations, Joseph form), with a changing transition and a known drive."""
-    from filterpy.kalman import KalmanFilter
-
-    rng = np.random.default_rng(7)
-    q, r = np.array([1e-3, 1e-3, 3e-4, 3e-4, 3e-4]), np.array([5.6e-3, 5.6e-3, 4.8e-4, 4.8e-4, 8.1e-5])
-    f = FilteredError(q, r, np.zeros(5))
-    kf = KalmanFilter(dim_x=5, dim_z=5)
-    kf.H, kf.Q, kf.R, kf.B = np.eye(5), np.diag(q), np.diag(r), np.eye(5)
-    kf.x, kf.P = np.zeros((5, 1)), np.diag(r)
-    for _ in range(200):
-        a_e = np.eye(5) + 0.02 * rng.standard_normal((5, 5))
-        drive, e = 0.01 * rng.standard_normal(5), 0.1 * rng.standard_normal(5)
-        out = f.update(e, a_e, drive)
-        kf.F = a_e
-        kf.predict(u=drive.reshape(5, 1))
-        kf.update(e.reshape(5, 1))
-        np.testing.assert_allclose(out, kf.x.ravel(), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(f.P, kf.P, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(f.kf.x.ravel(), np.zeros(5))

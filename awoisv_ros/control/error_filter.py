@@ -5,16 +5,11 @@ Model (paper Eqs. 49-50): e+ = A_e e + g + w, y = e + v, with A_e = A + B K_e at
 period and g = B K_i z the known effect of the integral feedback (zero in the paper's tube),
 Q_k = diag(kalman_process_var), R_k = diag(kalman_measurement_var), C = I. Hysteresis: component
 i of the output keeps its previous value while the filtered value moves less than epsilon_i.
-The filter steps are filterpy's `predict` and `update` functions: the same equations as its
-KalmanFilter class (Joseph-form covariance update) without the class's per-call bookkeeping (a
-deepcopy of the measurement, copies of the prior and posterior, residual, gain): no faster back
-to back (16 vs 14.5 us), but 45-115 us less per FT-LTVMPC step in the interleaved benchmark, where
-each step runs with cold caches, as in the 50 Hz loop.
 """
 from __future__ import annotations
 
 import numpy as np
-from filterpy.kalman import predict, update
+from filterpy.kalman import KalmanFilter
 from numpy.typing import ArrayLike
 
 from .layout import NX
@@ -34,23 +29,28 @@ class FilteredError:
     """Kalman filter + hysteresis on the 5-element tube error [s, d, e_psi, beta, r]."""
 
     def __init__(self, process_var: ArrayLike, measurement_var: ArrayLike, hysteresis: ArrayLike) -> None:
-        self.H = np.eye(NX)
-        self.Q = np.diag(np.asarray(process_var, dtype=float))
-        self.R = np.diag(np.asarray(measurement_var, dtype=float))
+        self.kf = KalmanFilter(dim_x=NX, dim_z=NX)
+        self.kf.H = np.eye(NX)
+        self.kf.Q = np.diag(np.asarray(process_var, dtype=float))
+        self.kf.R = np.diag(np.asarray(measurement_var, dtype=float))
+        self.kf.B = np.eye(NX)   # the drive enters the prediction as a known additive input
         self.eps = np.asarray(hysteresis, dtype=float)
+        self._p0 = self.kf.R.copy()
         self.reset()
 
     def reset(self) -> None:
-        self.x = np.zeros(NX)     # filtered error (5,)
-        self.P = self.R.copy()    # its covariance (5, 5)
+        self.kf.x = np.zeros((NX, 1))
+        self.kf.P = self._p0.copy()
         self.output = np.zeros(NX)
 
     def update(self, e: np.ndarray, a_e: np.ndarray, drive: ArrayLike | None = None) -> np.ndarray:
         """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
-        (zero if None; it enters the prediction as an additive input, B = I); returns e_hat (5,)."""
-        u = 0.0 if drive is None else np.asarray(drive, dtype=float)
-        x, P = predict(self.x, self.P, F=a_e, Q=self.Q, u=u, B=1.0)
-        self.x, self.P = update(x, P, np.asarray(e, dtype=float), self.R, H=self.H)
-        moved = np.abs(self.x - self.output) >= self.eps
-        self.output = np.where(moved, self.x, self.output)
+        (zero if None); returns e_hat (5,)."""
+        self.kf.F = a_e
+        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(NX, 1))
+        # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
+        self.kf.update(np.asarray(e, dtype=float).reshape(NX, 1), H=self.kf.H)
+        filtered = self.kf.x.ravel()
+        moved = np.abs(filtered - self.output) >= self.eps
+        self.output = np.where(moved, filtered, self.output)
         return self.output.copy()
