@@ -75,11 +75,13 @@ def test_low_speed_and_standstill_solve(vehicle, speed):
 
 def test_direct_solver_calls_pass_the_problem_the_public_interface_would(vehicle):
     """update()/solve() call OSQP's extension solver directly: a fresh OSQP set up through the
-    public interface with the same data must find the same solution."""
+    public interface with the same data must find the same solution. Both solve to 1e-9, so the
+    comparison sees the problem data, not the default tolerance (1e-3) at which the two iterates
+    may differ by more than that."""
     import osqp
     import scipy.sparse as sp
 
-    ctrl = LtvMpc(vehicle)
+    ctrl = LtvMpc(vehicle, MpcConfig(osqp_eps_abs=1e-9, osqp_eps_rel=1e-9, osqp_max_iter=200000))
     for k in range(5):
         cmd = ctrl.step(MeasuredState(k * 0.1, 0.3 - 0.02 * k, 0.05, 0.1, 0.02, 5.0), _reference(ctrl.n))
     assert cmd.solved
@@ -93,7 +95,7 @@ def test_direct_solver_calls_pass_the_problem_the_public_interface_would(vehicle
     ours = qp.solve()
     assert ours.ok
     z = np.concatenate([ours.x.ravel(), ours.u.ravel()])
-    np.testing.assert_allclose(z, reference.x[:z.size], atol=2e-3)
+    np.testing.assert_allclose(z, reference.x[:z.size], atol=1e-6)
 
 
 def test_a_solution_is_not_changed_by_the_next_solve(vehicle):

@@ -18,7 +18,15 @@ pytest.importorskip("rclpy")
 
 from hil_process import LINE_TIMEOUT, Runner, run_dir_of  # noqa: E402
 
-from awoisv_ros.hil.processes import RUN_REGISTRY, SHM_DIR, _in_use, _mapped_shm, clean_dead_runs  # noqa: E402
+from awoisv_ros.hil.processes import (  # noqa: E402
+    RUN_REGISTRY,
+    SHM_DIR,
+    ShmTracker,
+    _in_use,
+    _lock_held,
+    _mapped_shm,
+    clean_dead_runs,
+)
 from awoisv_ros.hil.runner import HilOptions, finish_failure, run_hil  # noqa: E402
 
 
@@ -136,9 +144,11 @@ def test_sigkilled_run_leaves_a_summary_and_its_shm_files_go_at_the_next_start(t
         left = [n for n in record["shm"] if (SHM_DIR / n).exists()]
         assert left, "the killed run left no shared-memory files: nothing to test"
         # a port segment the run also mapped may belong to a live participant (this process's
-        # earlier tests): those stay, by design; every other file the run left goes
+        # earlier tests): its group (segment, _el lock file, sem.*_mutex) stays, by design, when a
+        # live process maps a member or holds the lock; every other file the run left goes
         in_use = _in_use()
-        orphaned = [n for n in left if n not in in_use and n.replace("sem.", "", 1) not in in_use]
+        orphaned = [n for n in left if not in_use.intersection(ShmTracker._group(n))
+                    and not _lock_held(ShmTracker._group(n)[1])]
         assert orphaned, "every file the killed run left is in use by a live process: nothing to test"
         removed = clean_dead_runs()
         assert set(orphaned) <= set(removed)
