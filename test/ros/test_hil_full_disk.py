@@ -24,7 +24,7 @@ def test_full_disk_during_a_hil_run_gives_errors_and_the_summary(tmp_path):
     mnt, copied = tmp_path / "mnt", tmp_path / "copied"
     mnt.mkdir()
     script = (f"mount -t tmpfs -o size=768k awoisv_test {mnt} || exit 99; "
-              f"{sys.executable} -m awoisv_ros.hil.runner --can inprocess --duration 6 --out {mnt}/runs; "
+              f"{sys.executable} -m awoisv_ros.hil.runner --can inprocess --duration 12 --out {mnt}/runs; "
               f"rc=$?; cp -r {mnt}/runs {copied}; exit $rc")
     res = subprocess.run(["unshare", "-m", "--propagation", "private", "sh", "-c", script],
                          capture_output=True, text=True, cwd=ROOT, timeout=600)
