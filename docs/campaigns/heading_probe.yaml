@@ -10,6 +10,8 @@ campaign:
     ltvmpc: {controller: ltvmpc}
     ft-ltvmpc: {controller: ft-ltvmpc}
     ft_heading_integral: {controller: ft-ltvmpc, mpc: {feedback_integral_weight: [10.0, 10.0]}}
+    ft_heading_integral_1e3: {controller: ft-ltvmpc, mpc: {feedback_integral_weight: [10.0, 1000.0]}}
+    ft_heading_integral_1e4: {controller: ft-ltvmpc, mpc: {feedback_integral_weight: [10.0, 10000.0]}}
     ft_fast_feedback: {controller: ft-ltvmpc, mpc: {feedback_input_weight: 100.0}}
   scenarios:
     case1_v8: {scenario: case1, speed: 8.0}
