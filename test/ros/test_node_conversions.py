@@ -74,31 +74,38 @@ def test_horizon_message_refilled_in_place_matches_a_new_one():
     assert first == fresh
 
 
-def test_horizon_rejects_wrong_layout_nan_uneven_stages_and_a_missing_state():
+def _renamed(m):
+    m.joint_names = ["kappa", "s", "e_psi_ref", "v_ref", "v_cmd", "psi_path"]
+
+
+def _nan_position(m):
+    m.points[3].positions[1] = float("nan")
+
+
+def _short_point(m):
+    m.points[4].positions = m.points[4].positions[:5]
+
+
+def _uneven(m):
+    m.points[2].time_from_start.nanosec += 1000
+
+
+def _short_state(m):
+    m.points[0].effort = m.points[0].effort[:5]
+
+
+def _inf_state(m):
+    m.points[0].effort[1] = float("inf")
+
+
+@pytest.mark.parametrize("corrupt, message", [
+    (_renamed, "joint_names"), (_nan_position, "NaN"), (_short_point, "6 values per point"),
+    (_uneven, "equally spaced"), (_short_state, "Frenet state"), (_inf_state, "not finite")])
+def test_horizon_rejects_wrong_layout_nan_uneven_stages_and_a_missing_state(corrupt, message):
     h = load_scenario("case3").path.horizon(10.0, 2.0, 0.25, 5)
     msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
-    msg.joint_names = ["kappa", "s", "e_psi_ref", "v_ref", "v_cmd", "psi_path"]
-    with pytest.raises(cv.MalformedMessage, match="joint_names"):
-        cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
-    msg.points[3].positions[1] = float("nan")
-    with pytest.raises(cv.MalformedMessage, match="NaN"):
-        cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
-    msg.points[4].positions = msg.points[4].positions[:5]
-    with pytest.raises(cv.MalformedMessage, match="6 values per point"):
-        cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
-    msg.points[2].time_from_start.nanosec += 1000
-    with pytest.raises(cv.MalformedMessage, match="equally spaced"):
-        cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
-    msg.points[0].effort = msg.points[0].effort[:5]
-    with pytest.raises(cv.MalformedMessage, match="Frenet state"):
-        cv.horizon_from_msg(msg)
-    msg = cv.horizon_msg(cv.stamp_from_ns(0), "odom", h, 1.0, STATE)
-    msg.points[0].effort[1] = float("inf")
-    with pytest.raises(cv.MalformedMessage, match="not finite"):
+    corrupt(msg)
+    with pytest.raises(cv.MalformedMessage, match=message):
         cv.horizon_from_msg(msg)
 
 
