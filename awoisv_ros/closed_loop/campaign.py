@@ -140,6 +140,16 @@ def _perturbation(label: str, values) -> dict:
     return out
 
 
+def _check_entry(where: str, entry, keys: tuple[str, ...], hint: str = "") -> None:
+    """A spec entry must be a mapping with only `keys` (ValueError naming `where` otherwise)."""
+    if not isinstance(entry, dict):
+        raise ValueError(f"{where}: a mapping with the keys {', '.join(keys)}")
+    stray = sorted(map(str, set(entry) - set(keys)))
+    if stray:
+        raise ValueError(f"{where}: unknown key(s) {', '.join(stray)} (keys: {', '.join(keys)}"
+                         + (f"; {hint})" if hint else ")"))
+
+
 def load_campaign(path: str | Path, quick: bool = False) -> Campaign:
     """Parse a campaign YAML (top-level `campaign:` mapping); `quick` applies its `quick:` block
     (any of seeds, duration, scenarios, perturbations replaced). ValueError on bad content."""
@@ -173,12 +183,8 @@ def load_campaign(path: str | Path, quick: bool = False) -> Campaign:
                          "{controller: NAME, mpc: {overrides}}")
     for label, entry in raw.items():
         entry = entry or {}
-        if not isinstance(entry, dict):
-            raise ValueError(f"controllers.{label}: a mapping {{controller: NAME, mpc: {{overrides}}}}")
-        stray = sorted(set(entry) - {"controller", "mpc"})
-        if stray:   # e.g. a parameter written next to `controller` instead of under `mpc`
-            raise ValueError(f"controllers.{label}: unknown key(s) {', '.join(map(str, stray))} (keys: "
-                             "controller, mpc; config/mpc.yaml parameters go under mpc)")
+        # e.g. a parameter written next to `controller` instead of under `mpc` is refused
+        _check_entry(f"controllers.{label}", entry, ("controller", "mpc"), "config/mpc.yaml parameters go under mpc")
         name = entry.get("controller", label)
         if name not in CONTROLLER_NAMES:
             raise ValueError(f"controllers.{label}: unknown controller {name!r} ({', '.join(CONTROLLER_NAMES)})")
@@ -197,11 +203,7 @@ def load_campaign(path: str | Path, quick: bool = False) -> Campaign:
         raise ValueError("scenarios: a list of scenario names or a mapping label -> {scenario: NAME, speed: V}")
     for label, entry in raw.items():
         entry = entry or {}
-        if not isinstance(entry, dict):
-            raise ValueError(f"scenarios.{label}: a mapping {{scenario: NAME, speed: V}}")
-        stray = sorted(set(entry) - {"scenario", "speed"})
-        if stray:
-            raise ValueError(f"scenarios.{label}: unknown key(s) {', '.join(map(str, stray))} (keys: scenario, speed)")
+        _check_entry(f"scenarios.{label}", entry, ("scenario", "speed"))
         speed = entry.get("speed")
         if speed is not None and not (isinstance(speed, (int, float)) and speed > 0):
             raise ValueError(f"scenarios.{label}.speed: a positive number (m/s)")
