@@ -1,5 +1,6 @@
 """FT-LTVMPC error filter: Kalman smoothing and the hysteresis of Eq. 51."""
 import numpy as np
+import pytest
 
 from awoisv_ros.control.error_filter import FilteredError
 
@@ -32,3 +33,14 @@ def test_reset_clears_state():
     f.reset()
     np.testing.assert_array_equal(f.output, np.zeros(5))
     np.testing.assert_array_equal(f.kf.x.ravel(), np.zeros(5))
+
+
+def test_lapack_inverse_matches_numpy_and_refuses_a_singular_matrix():
+    from awoisv_ros.control.error_filter import lapack_inverse
+
+    rng = np.random.default_rng(5)
+    a = rng.standard_normal((5, 5))
+    s = a @ a.T + np.diag(np.full(5, 1e-3))
+    np.testing.assert_allclose(lapack_inverse(s), np.linalg.inv(s), rtol=1e-12, atol=1e-12)
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        lapack_inverse(np.zeros((5, 5)))

@@ -11,8 +11,22 @@ from __future__ import annotations
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from numpy.typing import ArrayLike
+from scipy.linalg import lapack
 
 from .layout import NX
+
+
+def lapack_inverse(s: np.ndarray) -> np.ndarray:
+    """Inverse of the innovation covariance S (5, 5) through LAPACK's LU (dgetrf, dgetri), the
+    inverse filterpy calls through `KalmanFilter.inv`: numpy.linalg.inv's argument checks and error
+    state handling cost 60 us per call on a cold cache here (the filter runs once per 20 ms), the
+    LAPACK wrappers 33 us. LinAlgError when S is singular (S = P + R with R > 0: not expected)."""
+    lu, piv, info = lapack.dgetrf(s)
+    if info == 0:
+        inverse, info = lapack.dgetri(lu, piv)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"innovation covariance is singular (LAPACK info {info})")
+    return inverse
 
 
 class IdentityEstimator:
@@ -34,6 +48,7 @@ class FilteredError:
         self.kf.Q = np.diag(np.asarray(process_var, dtype=float))
         self.kf.R = np.diag(np.asarray(measurement_var, dtype=float))
         self.kf.B = np.eye(NX)   # the drive enters the prediction as a known additive input
+        self.kf.inv = lapack_inverse
         self.eps = np.asarray(hysteresis, dtype=float)
         self._p0 = self.kf.R.copy()
         self.reset()

@@ -120,6 +120,10 @@ class LtvMpc:
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self._wheel_pos = vehicle.wheel_positions
         self._zoh_steps = np.array([cfg.mpc_period, cfg.control_period])   # s
+        self._feedforward = cfg.input_reference == "feedforward"
+        self._c_stages = np.empty((self.n, NX))        # per-step buffers of step(): affine terms,
+        self._x_ref = np.zeros((self.n + 1, NX))       # state and input references (qp.update
+        self._u_ref = np.zeros((self.n, 2))            # copies them into the QP)
         self.dead_time = DeadTimePredictor(cfg.delay_compensation_steps, cfg.actuator_model, cfg.control_period,
                                            vehicle.steer_time_constant, vehicle.steer_rate_max,
                                            self._wheel_pos)
@@ -184,19 +188,17 @@ class LtvMpc:
         f0, a, b = self.model.linearize_point(x_init, u_lin, float(kappa[0]), v)
         c = f0 - a @ x_init - b @ u_lin
         ad, bd, cd = zoh(a, b, c, self._zoh_steps)
-        c_stages = np.empty((n, NX))
+        c_stages, x_ref, u_ref = self._c_stages, self._x_ref, self._u_ref   # written in full below
         c_stages[:] = cd[0]
         # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)
         denom = 1.0 - kappa[:n] * x_init[D]
         ds_k = v * math.cos(x_init[E_PSI] + x_init[BETA]) / np.where(np.abs(denom) < 0.1, 0.1, denom)
         c_stages[:, S] += (ds_k - ds_k[0]) * cfg.mpc_period
         c_stages[:, E_PSI] -= (kappa[:n] * ds_k - kappa[0] * ds_k[0]) * cfg.mpc_period
-        x_ref = np.zeros((n + 1, NX))
-        x_ref[:, E_PSI] = e_ref
-        u_ref = np.zeros((n, 2))
-        if cfg.input_reference == "feedforward":
-            u_ref[:, 0] = np.arctan(kappa[:n])
-            u_ref[:, 1] = -e_ref[:n]
+        x_ref[:, E_PSI] = e_ref   # the other columns stay zero
+        if self._feedforward:
+            np.arctan(kappa[:n], out=u_ref[:, 0])
+            np.negative(e_ref[:n], out=u_ref[:, 1])
         losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
         tight = self._tightening(losm_b)
         u_lo, u_hi = self._input_box(cfg.input_limit - tight["u"])

@@ -17,8 +17,6 @@ argument conversion per call: about 7 us instead of 150 us here, the controller'
 """
 from __future__ import annotations
 
-from contextlib import contextmanager
-
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
@@ -124,24 +122,31 @@ class FrenetModel:
 
     def f(self, x: ArrayLike, u: ArrayLike, kappa: float, v: float) -> np.ndarray:
         """dx/dt (NX,) at state x, input u, curvature kappa (1/m) and speed v (m/s), as a new array."""
-        with self._inputs(self._rhs_in, x, u, kappa, v):
+        self._write_inputs(self._rhs_in, x, u, kappa, v)
+        try:
             self._rhs_eval()
             return self._rhs_out.copy()
+        finally:
+            self._busy = False
 
     def linearize_point(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
                         v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Continuous-time (f0 (NX,), A (NX, NX), B (NX, NU)) at one point (x0, u0), curvature kappa
         (1/m) and speed v (m/s): the values of `linearize` for a single stage, as new arrays."""
-        with self._inputs(self._point_in, x0, u0, kappa, v):
+        self._write_inputs(self._point_in, x0, u0, kappa, v)
+        try:
             self._point_eval()
             f0, a, b = self._point_out
             return f0.copy(), a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy()
+        finally:
+            self._busy = False
 
-    @contextmanager
-    def _inputs(self, buffers, x, u, kappa: float, v: float):
+    def _write_inputs(self, buffers, x, u, kappa: float, v: float) -> None:
         """Write x, u and the parameters into an evaluation buffer's input arrays and hold the
-        buffers until the caller has read the results. Guard (nodes/hot_path.py, trick 4): a call
-        while another is in progress (another thread, or re-entered) would overwrite its inputs."""
+        buffers (`_busy`, released by the caller in a finally once it has read the results; a plain
+        try/finally per call, no context manager: this is the controller's per-step path). Guard
+        (nodes/hot_path.py, trick 4): a call while another is in progress (another thread, or
+        re-entered) would overwrite its inputs."""
         if self._busy:
             raise RuntimeError("FrenetModel: evaluation buffers in use by another call (one thread "
                                "per model; build a FrenetModel per thread)")
@@ -151,9 +156,9 @@ class FrenetModel:
             x_in[:] = x
             u_in[:] = u
             p_in[:] = (kappa, v, dynamics.handover_weight(v))
-            yield
-        finally:
+        except BaseException:
             self._busy = False
+            raise
 
     def linearize(self, x0: ArrayLike, u0: ArrayLike, kappa: ArrayLike,
                   v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -21,6 +21,7 @@ them too.
 """
 from __future__ import annotations
 
+import bisect
 import json
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -153,13 +154,19 @@ class TubeTable:
     disturbance: np.ndarray   # (5,) per-control-step bound used
     fingerprint: dict
 
+    def __post_init__(self) -> None:
+        # per-step lookup (at): the speed grid as floats for bisect, h and K packed in one row per speed
+        object.__setattr__(self, "_grid", tuple(float(v) for v in self.speeds))
+        object.__setattr__(self, "_rows", np.hstack([self.half_widths, self.gains.reshape(len(self.speeds), -1)]))
+
     def at(self, speed: float) -> tuple[np.ndarray, np.ndarray]:
         """(h (7,), K (2, 7)) at `speed`."""
-        v = min(max(float(speed), float(self.speeds[0])), float(self.speeds[-1]))
-        j = min(max(int(np.searchsorted(self.speeds, v)) - 1, 0), self.speeds.size - 2)
-        t = (v - self.speeds[j]) / (self.speeds[j + 1] - self.speeds[j])
-        h = (1 - t) * self.half_widths[j] + t * self.half_widths[j + 1]
-        return h, (1 - t) * self.gains[j] + t * self.gains[j + 1]
+        grid = self._grid
+        v = min(max(float(speed), grid[0]), grid[-1])
+        j = min(max(bisect.bisect_left(grid, v) - 1, 0), len(grid) - 2)
+        t = (v - grid[j]) / (grid[j + 1] - grid[j])
+        row = (1 - t) * self._rows[j] + t * self._rows[j + 1]
+        return row[:NE], row[NE:].reshape(2, NE)
 
     def save(self, path: Path) -> None:
         Path(path).write_text(json.dumps({

@@ -94,6 +94,11 @@ def validate_inputs(meas: MeasuredState, ref: Reference, horizon: int, cfg: MpcC
     if kappa.ndim != 1 or e_ref.ndim != 1 or kappa.size < horizon + 1 or e_ref.size < horizon + 1:
         return f"reference arrays must be 1-D with at least {horizon + 1} samples"
     kappa, e_ref = kappa[:horizon + 1], e_ref[:horizon + 1]
+    # fast path (every control step): NaN fails each comparison, so only good input returns here;
+    # max|kappa| |d| is max|kappa d| exactly (rounding is monotonic and sign-symmetric)
+    kappa_max, e_ref_max = float(np.abs(kappa).max()), float(np.abs(e_ref).max())
+    if e_ref_max < math.pi / 2 and kappa_max <= 1.0 and kappa_max * abs(meas.d) < 0.9:
+        return ""
     if not (np.isfinite(kappa).all() and np.isfinite(e_ref).all()):
         return "reference has NaN/Inf values"
     if (np.abs(e_ref) >= math.pi / 2).any():
