@@ -11,8 +11,8 @@ import importlib.util
 from pathlib import Path
 
 # closed_loop_speed includes the controller timing of benchmarks.controller_bench (awoisv-bench).
-BENCHMARKS = ("benchmarks.closed_loop_speed", "benchmarks.horizon_lookup", "benchmarks.ros_latency",
-              "benchmarks.can_secoc")
+BENCHMARKS = ("benchmarks.closed_loop_speed", "benchmarks.cold_cache", "benchmarks.horizon_lookup",
+              "benchmarks.ros_latency", "benchmarks.can_secoc")
 
 
 def _available(module: str) -> bool:
