@@ -14,6 +14,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import ArrayLike
 
 SMOOTHNESS_WINDOW = 25  # samples
+LAG_MIN_RATE_STD = 0.01  # rad/s: heading_lag is fitted only where the heading reference moves
 SOLVED_STATUSES = ("solved", "solved_inaccurate")
 # controller key -> the name tables and figures show
 CONTROLLER_DISPLAY = {"ltvmpc": "LTVMPC", "t-ltvmpc": "T-LTVMPC", "ft-ltvmpc": "FT-LTVMPC", "nmpc": "NMPC",
@@ -42,9 +43,29 @@ def _stats(values: ArrayLike, scale: float = 1.0, prefix: str = "") -> dict[str,
             f"{prefix}rms": float(math.sqrt(np.mean(a * a)))}
 
 
+def heading_lag(heading_error_rad: ArrayLike, heading_reference_rad: ArrayLike, times_s: ArrayLike) -> float | None:
+    """Time (s) by which the heading follows a moving heading reference: minus the least-squares
+    slope of the signed heading error e_psi - e_psi,ref (rad) on the reference's rate (rad/s,
+    np.gradient over times_s), fitted with an offset. A heading lagging by tau gives
+    e_psi(t) = e_psi,ref(t - tau), an error of -tau d(e_psi,ref)/dt. None when the reference rate's
+    standard deviation is below LAG_MIN_RATE_STD (a heading reference that hardly moves)."""
+    error = np.asarray(heading_error_rad, dtype=float)
+    ref = np.unwrap(np.asarray(heading_reference_rad, dtype=float))
+    t = np.asarray(times_s, dtype=float)
+    if error.size < 3 or ref.size != error.size or t.size != error.size or np.any(np.diff(t) <= 0):
+        return None
+    rate = np.gradient(ref, t)
+    if rate.std() < LAG_MIN_RATE_STD:
+        return None
+    rate_c = rate - rate.mean()
+    return float(-(rate_c @ (error - error.mean())) / (rate_c @ rate_c))
+
+
 def compute_metrics(lateral_error_m: ArrayLike, heading_error_rad: ArrayLike, wheel_angles_rad: ArrayLike,
-                    solve_time_s: ArrayLike, iterations: ArrayLike, statuses: Iterable[object]) -> dict:
-    """metrics.json dictionary from per-step arrays (equal length, one entry per control step)."""
+                    solve_time_s: ArrayLike, iterations: ArrayLike, statuses: Iterable[object],
+                    heading_reference_rad: ArrayLike | None = None, times_s: ArrayLike | None = None) -> dict:
+    """metrics.json dictionary from per-step arrays (equal length, one entry per control step);
+    with the heading reference (rad) and the step times (s) also heading_lag_s (heading_lag)."""
     lateral = np.asarray(lateral_error_m, dtype=float)
     heading = np.asarray(heading_error_rad, dtype=float)
     if lateral.size == 0 or lateral.size != heading.size:
@@ -66,4 +87,6 @@ def compute_metrics(lateral_error_m: ArrayLike, heading_error_rad: ArrayLike, wh
     out["iterations_max"] = int(iters.max())
     out["solver_failures"] = int(sum(s not in SOLVED_STATUSES for s in statuses))
     out["samples"] = int(lateral.size)
+    if heading_reference_rad is not None and times_s is not None:
+        out["heading_lag_s"] = heading_lag(heading, heading_reference_rad, times_s)
     return out

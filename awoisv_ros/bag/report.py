@@ -102,7 +102,8 @@ def step_table(run: BagRun, scenario=None, duration: float | None = None) -> dic
 
 def bag_metrics(run: BagRun, steps: dict) -> dict:
     metrics = compute_metrics(steps["lateral"], steps["heading_error"], steps["wheel_cmd"],
-                              steps["solve_time_s"], steps["iterations"], list(steps["status"]))
+                              steps["solve_time_s"], steps["iterations"], list(steps["status"]),
+                              heading_reference_rad=steps["e_psi_ref"], times_s=steps["t"])
     plant = [d for d in run.diagnostics if d[1].startswith("plant_simulator")]
     last_plant = plant[-1][4] if plant else {}
     errors = sorted({f"{name}: {msg}" for _, name, level, msg, _ in run.diagnostics if level == 2})

@@ -124,7 +124,8 @@ def simulate(scenario: Scenario, controller: str = "ft-ltvmpc", vehicle: Vehicle
     series["wheel_cmd"] = np.asarray(wheel_cmd)
     series["wheel_actual"] = np.asarray(wheel_act)
     metrics = compute_metrics(series["d"], series["heading_error"], series["wheel_cmd"],
-                              series["solve_time_s"], series["iterations"], statuses)
+                              series["solve_time_s"], series["iterations"], statuses,
+                              heading_reference_rad=series["e_psi_ref"], times_s=series["t"])
     metrics.update(controller=controller, scenario=scenario.name, speed_mps=scenario.speed,
                    duration_s=float(series["t"][-1]) if series["t"].size else 0.0,
                    step_time_median_ms=float(np.median(series["step_time_s"]) * 1e3),
