@@ -9,9 +9,10 @@ mpc_solver:
     mpc_period: 0.25               # s, T_mpc
     horizon: 20                    # stages
     q_diag: [0.0, 10.0, 11.7, 0.0, 0.0]  # weights on [s (1/m^2), d (1/m^2), e_psi, beta, r (1/rad^2)]
-    r_diag: [19.1, 19.1]           # weights on [theta_R, beta_R] (1/rad^2)
+    r_diag: [19.1, 19.1]           # weights on [theta_R, beta_R] (1/rad^2), the paper's J_3: used with input_reference absolute
+    r_feedforward_diag: [19.1, 4.8]  # weights on [theta_R - theta_ff, beta_R - beta_ff] (1/rad^2) with input_reference feedforward (the MPC cost and, x feedback_input_weight, the tube's LQR)
     pf_diag: [0.0, 3.3, 3.9, 0.0, 0.0]  # terminal weights, as q_diag
-    input_reference: feedforward   # feedforward: R weighs u - u_ff(kappa, e_psi_ref); absolute: R weighs u
+    input_reference: feedforward   # feedforward: r_feedforward_diag weighs u - u_ff(kappa, e_psi_ref); absolute: r_diag weighs u (the paper)
     actuator_model: none           # none: inputs act at once (the paper) | lag: steering lag state (vehicle steer_time_constant, steer_rate_max) predicted over its dead time
     delay_compensation_steps: 0    # control periods of transport delay predicted forward over the inputs already sent (0 = off, the paper)
     beta_band: 0.17453292519943295  # rad, |beta - beta_R| <= 10 deg (soft)
@@ -32,7 +33,7 @@ mpc_solver:
     qp_backend: osqp-direct        # osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API (reference, same solutions)
     # tube (T-LTVMPC, FT-LTVMPC)
     feedback_gain: lqr             # lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3
-    feedback_input_weight: 300.0   # -, LQR input weight = r_diag x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)
+    feedback_input_weight: 300.0   # -, LQR input weight = the MPC's input weight (input_weight) x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)
     feedback_integral_weight: [10.0, 0.0]  # LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no integral action)
     integral_limit: 0.1            # rad, anti-windup: |K_i z| per input at most this
     integral_leak_time: 2.0        # s, time constant of the integrators' leak (0 = pure integrators)

@@ -2,6 +2,7 @@
 LocalCluster (2 short runs) that is interrupted after its first stored run and then resumed."""
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -147,3 +148,16 @@ def test_a_changed_run_spec_is_not_taken_from_disk(tiny_spec, tmp_path):
     assert cp.load_finished(tmp_path, [changed]) == {}
     (tmp_path / f"{runs[1]['key']}.json").write_text("{truncated")
     assert runs[1]["key"] not in cp.load_finished(tmp_path, runs)
+
+
+SHIPPED_SPECS = sorted((Path(__file__).resolve().parents[1] / "docs" / "campaigns").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("spec", SHIPPED_SPECS, ids=lambda p: p.stem)
+def test_every_shipped_campaign_spec_loads_and_builds(spec, monkeypatch):
+    """The documented campaigns (docs/campaigns) still parse, and every scenario, controller and
+    override in them builds, run from the repository root as their headers say."""
+    monkeypatch.chdir(spec.parents[2])
+    camp = cp.load_campaign(spec)
+    cp._check_buildable(camp)
+    assert camp.runs()

@@ -12,7 +12,7 @@ from ..resources import config_file
 
 MPC_FILE = "mpc.yaml"  # default controller configuration, found by resources.config_file
 CONTROLLER_NAMES = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc")
-_VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
+_VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "r_feedforward_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
                  "feedback_integral_weight": 2, "kalman_process_var": 5, "kalman_measurement_var": 5,
                  "hysteresis": 5}
 
@@ -20,7 +20,7 @@ _WEIGHT = Limit("-", 0.0, 1e9)
 # physical ranges of the numeric fields (units as in config/mpc.yaml); vectors: per element
 LIMITS = {
     "control_period": Limit("s", 1e-3, 1.0), "mpc_period": Limit("s", 1e-3, 5.0), "horizon": Limit("stages", 2, 500),
-    "q_diag": _WEIGHT, "r_diag": _WEIGHT, "pf_diag": _WEIGHT,
+    "q_diag": _WEIGHT, "r_diag": _WEIGHT, "r_feedforward_diag": _WEIGHT, "pf_diag": _WEIGHT,
     "beta_band": Limit("rad", 0.0, math.pi / 2), "r_max": Limit("rad/s", 0.0, 10.0, lo_open=True),
     "steer_rate_max": Limit("rad/s", 0.0, 50.0, lo_open=True),
     "input_limit": Limit("rad", 0.0, math.pi / 2, lo_open=True, hi_open=True), "losm_margin": Limit("m", 0.0, 100.0),
@@ -51,9 +51,14 @@ PARAM_DOCS = {
     'mpc_period': ('s', 's, T_mpc'),
     'horizon': ('stages', 'stages'),
     'q_diag': ('1/m^2, 1/rad^2', 'weights on [s (1/m^2), d (1/m^2), e_psi, beta, r (1/rad^2)]'),
-    'r_diag': ('1/rad^2', 'weights on [theta_R, beta_R] (1/rad^2)'),
+    'r_diag': ('1/rad^2',
+        'weights on [theta_R, beta_R] (1/rad^2), the paper\'s J_3: used with input_reference absolute'),
+    'r_feedforward_diag': ('1/rad^2',
+        'weights on [theta_R - theta_ff, beta_R - beta_ff] (1/rad^2) with input_reference feedforward (the MPC cost '
+        'and, x feedback_input_weight, the tube\'s LQR)'),
     'pf_diag': ('1/m^2, 1/rad^2', 'terminal weights, as q_diag'),
-    'input_reference': ('-', 'feedforward: R weighs u - u_ff(kappa, e_psi_ref); absolute: R weighs u'),
+    'input_reference': ('-', 'feedforward: r_feedforward_diag weighs u - u_ff(kappa, e_psi_ref); absolute: r_diag '
+                             'weighs u (the paper)'),
     'actuator_model': ('-',
         'none: inputs act at once (the paper) | lag: steering lag state (vehicle steer_time_constant, '
         'steer_rate_max) predicted over its dead time'),
@@ -84,8 +89,8 @@ PARAM_DOCS = {
         '(reference, same solutions)'),
     'feedback_gain': ('-', 'lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3'),
     'feedback_input_weight': ('-',
-        "-, LQR input weight = r_diag x this (keeps the 50 Hz feedback below the steering actuators' "
-        'bandwidth)'),
+        "-, LQR input weight = the MPC's input weight (input_weight) x this (keeps the 50 Hz feedback below "
+        "the steering actuators' bandwidth)"),
     'feedback_integral_weight': ('1/(m s)^2, 1/(rad s)^2',
         'LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no '
         'integral action)'),
@@ -130,6 +135,7 @@ class MpcConfig:
     horizon: int = 20
     q_diag: tuple = (0.0, 10.0, 11.7, 0.0, 0.0)
     r_diag: tuple = (19.1, 19.1)
+    r_feedforward_diag: tuple = (19.1, 4.8)
     pf_diag: tuple = (0.0, 3.3, 3.9, 0.0, 0.0)
     input_reference: str = "feedforward"
     actuator_model: str = "none"
@@ -239,6 +245,12 @@ class MpcConfig:
         values = {f.name: getattr(self, f.name) for f in fields(self)}
         values.update(changes)
         return MpcConfig(**values)
+
+    @property
+    def input_weight(self) -> tuple:
+        """The MPC cost's input weights (1/rad^2): r_feedforward_diag on u - u_ff with input_reference
+        feedforward, r_diag on u with absolute."""
+        return self.r_feedforward_diag if self.input_reference == "feedforward" else self.r_diag
 
     @property
     def k_e_matrix(self) -> np.ndarray:

@@ -111,7 +111,7 @@ class LtvMpc:
         self.cfg = cfg = config or MpcConfig()
         self.n = cfg.horizon
         self.model = model or FrenetModel(vehicle)
-        self._weights = QpWeights(np.asarray(cfg.q_diag), np.asarray(cfg.r_diag),
+        self._weights = QpWeights(np.asarray(cfg.q_diag), np.asarray(cfg.input_weight),
                                   np.asarray(cfg.pf_diag), cfg.slack_quadratic, cfg.slack_linear)
         settings = dict(eps_abs=cfg.osqp_eps_abs, eps_rel=cfg.osqp_eps_rel, max_iter=cfg.osqp_max_iter,
                         time_limit=cfg.osqp_time_limit or 1e10, warm_starting=True, polishing=False,

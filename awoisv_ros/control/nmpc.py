@@ -143,7 +143,7 @@ class Nmpc:
         v, w, u_prev = p[2 * n + 1], p[2 * n + 2], p[2 * n + 3:]
 
         sq = {key: np.sqrt(np.asarray(getattr(cfg, key), dtype=float))
-              for key in ("q_diag", "r_diag", "pf_diag")}
+              for key in ("q_diag", "pf_diag", "input_weight")}
         cost = cfg.slack_quadratic * ca.sumsqr(slacks) + cfg.slack_linear * ca.sum1(slacks)
         for k in range(n + 1):
             err = xs[:, k] - ca.vertcat(0, 0, e_ref[k], 0, 0)
@@ -151,7 +151,7 @@ class Nmpc:
         for k in range(n):
             u_ref = ca.vertcat(ca.atan(kappa[k]), -e_ref[k]) \
                 if cfg.input_reference == "feedforward" else ca.DM.zeros(NU)
-            cost += ca.sumsqr(sq["r_diag"] * (us[:, k] - u_ref))
+            cost += ca.sumsqr(sq["input_weight"] * (us[:, k] - u_ref))
 
         g, lo, hi = [], [], []
 

@@ -83,10 +83,11 @@ def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.
 
     'lqr': DARE on the (d, e_psi, beta, r[, z_d, z_psi]) error model at the control period, state
     weight q_diag (floored at 1e-3) and the positive entries of feedback_integral_weight (an
-    integrator with weight 0 is off), input weight r_diag x
-    feedback_input_weight. 'paper': -K_e of Table 3 (no integral part), which is a forward-driving
-    gain: in reverse (where dd/dt changes sign) the DARE gain is used instead, with the integral
-    part when feedback_integral_weight asks for one.
+    integrator with weight 0 is off), input weight the MPC's (MpcConfig.input_weight:
+    r_feedforward_diag, or r_diag with input_reference absolute) x feedback_input_weight. 'paper':
+    -K_e of Table 3 (no integral part), which is a forward-driving gain: in reverse (where dd/dt
+    changes sign) the DARE gain is used instead, with the integral part when
+    feedback_integral_weight asks for one.
     """
     if cfg.feedback_gain == "paper" and speed > 0:
         return paper_gain(cfg)
@@ -94,7 +95,7 @@ def feedback_gain(cfg: MpcConfig, model: FrenetModel, speed: float = 5.0) -> np.
     q_int = np.asarray(cfg.feedback_integral_weight, dtype=float)
     idx = SUB + [i for i, q_i in zip(Z, q_int) if q_i > 0]
     q = np.diag(np.maximum(np.concatenate([np.asarray(cfg.q_diag)[SUB], q_int[q_int > 0]]), 1e-3))
-    r = np.diag(cfg.r_diag) * cfg.feedback_input_weight
+    r = np.diag(cfg.input_weight) * cfg.feedback_input_weight
     a, b = ad[np.ix_(idx, idx)], bd[idx]
     p = solve_discrete_are(a, b, q, r)
     k = np.zeros((2, NE))
@@ -110,7 +111,7 @@ def gain_fingerprint(cfg: MpcConfig, vehicle: VehicleParams) -> dict:
             "feedback_gain": cfg.feedback_gain, "feedback_input_weight": cfg.feedback_input_weight,
             "feedback_integral_weight": list(cfg.feedback_integral_weight),
             "integral_leak_time": cfg.integral_leak_time,
-            "q_diag": list(cfg.q_diag), "r_diag": list(cfg.r_diag), "k_e": list(cfg.k_e),
+            "q_diag": list(cfg.q_diag), "input_weight": list(cfg.input_weight), "k_e": list(cfg.k_e),
             "control_period": cfg.control_period}
 
 
