@@ -48,9 +48,11 @@ def heading_lag(heading_error_rad: ArrayLike, heading_reference_rad: ArrayLike, 
     slope of the signed heading error e_psi - e_psi,ref (rad) on the reference's rate (rad/s,
     np.gradient over times_s), fitted with an offset. A heading lagging by tau gives
     e_psi(t) = e_psi,ref(t - tau), an error of -tau d(e_psi,ref)/dt. None when the reference rate's
-    standard deviation is below LAG_MIN_RATE_STD (a heading reference that hardly moves)."""
+    standard deviation is below LAG_MIN_RATE_STD: a heading reference that holds still, or ramps at
+    one rate throughout, where a lag cannot be told from an offset. A step in e_psi,ref (no ramp)
+    gives a rate spike that weighs heavily in the fit; the scenario files ramp it."""
     error = np.asarray(heading_error_rad, dtype=float)
-    ref = np.unwrap(np.asarray(heading_reference_rad, dtype=float))
+    ref = np.asarray(heading_reference_rad, dtype=float)   # (-pi/2, pi/2): no wrapping
     t = np.asarray(times_s, dtype=float)
     if error.size < 3 or ref.size != error.size or t.size != error.size or np.any(np.diff(t) <= 0):
         return None

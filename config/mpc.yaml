@@ -33,7 +33,7 @@ mpc_solver:
     qp_backend: osqp-direct        # osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API (reference, same solutions)
     # tube (T-LTVMPC, FT-LTVMPC)
     feedback_gain: lqr             # lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3
-    feedback_input_weight: 300.0   # -, LQR input weight = the MPC's input weight (input_weight) x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)
+    feedback_input_weight: 300.0   # -, LQR input weight = the MPC cost's input weights (r_feedforward_diag, or r_diag with input_reference absolute) x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)
     feedback_integral_weight: [10.0, 0.0]  # LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no integral action)
     integral_limit: 0.1            # rad, anti-windup: |K_i z| per input at most this
     integral_leak_time: 2.0        # s, time constant of the integrators' leak (0 = pure integrators)

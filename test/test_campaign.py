@@ -154,9 +154,10 @@ SHIPPED_SPECS = sorted((Path(__file__).resolve().parents[1] / "docs" / "campaign
 
 
 @pytest.mark.parametrize("spec", SHIPPED_SPECS, ids=lambda p: p.stem)
-def test_every_shipped_campaign_spec_loads_and_builds(spec, monkeypatch):
-    """The documented campaigns (docs/campaigns) still parse, and every scenario, controller and
-    override in them builds, run from the repository root as their headers say."""
+def test_every_shipped_campaign_spec_loads_and_its_overrides_apply(spec, monkeypatch):
+    """The documented campaigns (docs/campaigns) still parse, every scenario loads and every
+    controller's mpc overrides give a valid configuration, run from the repository root as their
+    headers say."""
     monkeypatch.chdir(spec.parents[2])
     camp = cp.load_campaign(spec)
     cp._check_buildable(camp)

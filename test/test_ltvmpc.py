@@ -108,3 +108,11 @@ def test_recovers_from_5_m_off_and_90_deg_heading_error(vehicle, frenet_model, n
     assert np.all(np.isfinite(states))
     assert np.abs(states[:, 1]).max() < 10.0      # no blow-up on the way
     assert abs(states[-1, 1]) < 0.1 and abs(states[-1, 2]) < math.radians(3)
+
+
+@pytest.mark.parametrize("reference, weights", [("feedforward", (19.1, 4.8)), ("absolute", (3.0, 7.0))])
+def test_the_qp_weighs_inputs_with_the_configured_input_weight(vehicle, reference, weights):
+    cfg = MpcConfig(input_reference=reference, r_diag=(3.0, 7.0), r_feedforward_diag=(19.1, 4.8))
+    ctrl = make_controller("ltvmpc", vehicle, cfg)
+    first_input = slice(ctrl.qp.iu(0, 0), ctrl.qp.iu(0, 0) + 2)
+    np.testing.assert_array_equal(ctrl.qp.p_mat.diagonal()[first_input], 2.0 * np.array(weights))

@@ -134,3 +134,26 @@ def test_rpi_doubling_tail_is_an_outer_bound_of_the_exact_series():
         exact = rpi_box(a, w, exact_terms=200000)
         tail = rpi_box(a, w, exact_terms=50)                  # most of it by doubling
         assert np.all(tail >= exact * (1 - 1e-12))
+
+
+def test_shipped_table_was_made_for_the_default_configuration(vehicle):
+    """The controllers load data/tube_table.json only when its fingerprint matches; a stale table
+    would be re-synthesised on every build of a tube controller instead."""
+    from awoisv_ros.control.tube import gain_fingerprint
+    from awoisv_ros.resources import tube_table_file
+
+    path = tube_table_file()
+    assert path is not None
+    assert TubeTable.load(path).fingerprint == gain_fingerprint(MpcConfig.from_yaml(), vehicle)
+
+
+@pytest.mark.parametrize("reference, weights", [("feedforward", (19.1, 4.8)), ("absolute", (3.0, 7.0))])
+def test_the_lqr_weighs_inputs_as_the_mpc_cost_does(frenet_model, reference, weights):
+    """input_weight: r_feedforward_diag with input_reference feedforward, r_diag with absolute; the
+    LQR gain follows it (and not the other vector)."""
+    cfg = MpcConfig(input_reference=reference, r_diag=(3.0, 7.0), r_feedforward_diag=(19.1, 4.8))
+    assert cfg.input_weight == weights
+    same = MpcConfig(input_reference="absolute", r_diag=weights)
+    np.testing.assert_array_equal(feedback_gain(cfg, frenet_model, 5.0), feedback_gain(same, frenet_model, 5.0))
+    other = MpcConfig(input_reference="absolute", r_diag=(19.1, 19.1))
+    assert not np.allclose(feedback_gain(cfg, frenet_model, 5.0), feedback_gain(other, frenet_model, 5.0))

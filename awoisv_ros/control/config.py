@@ -89,8 +89,8 @@ PARAM_DOCS = {
         '(reference, same solutions)'),
     'feedback_gain': ('-', 'lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3'),
     'feedback_input_weight': ('-',
-        "-, LQR input weight = the MPC's input weight (input_weight) x this (keeps the 50 Hz feedback below "
-        "the steering actuators' bandwidth)"),
+        "-, LQR input weight = the MPC cost's input weights (r_feedforward_diag, or r_diag with input_reference "
+        "absolute) x this (keeps the 50 Hz feedback below the steering actuators' bandwidth)"),
     'feedback_integral_weight': ('1/(m s)^2, 1/(rad s)^2',
         'LQR weights on the integrals of the d (1/(m s)^2) and e_psi (1/(rad s)^2) tube errors (0 = no '
         'integral action)'),

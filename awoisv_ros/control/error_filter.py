@@ -24,8 +24,10 @@ def lapack_inverse(s: np.ndarray) -> np.ndarray:
     lu, piv, info = lapack.dgetrf(s)
     if info == 0:
         inverse, info = lapack.dgetri(lu, piv)
-    if info != 0:
+    if info > 0:
         raise np.linalg.LinAlgError(f"innovation covariance is singular (LAPACK info {info})")
+    if info < 0:
+        raise ValueError(f"lapack_inverse: argument {-info} refused by LAPACK (S must be a square float matrix)")
     return inverse
 
 
