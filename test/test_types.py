@@ -1,5 +1,5 @@
-"""validate_inputs: every refusal of a reference has its reason, and the per-step fast path accepts
-exactly what the full checks accept (boundaries included)."""
+"""validate_inputs: every refusal of a reference has its reason, and references just inside
+every bound are accepted (boundaries included)."""
 import math
 
 import numpy as np

@@ -54,6 +54,16 @@ def project_input(u: ArrayLike, input_limit: float, half_width: float) -> np.nda
     return np.array([min(max(float(u[0]), -theta_max), theta_max), beta_r])
 
 
+def input_feedforward(kappa: np.ndarray, e_ref: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """u_ff (n, 2) into `out`: the kinematic input of the path with the body at the reference heading,
+    [atan(kappa_k), -e_psi_ref,k] (rad) for the first n of the stage samples kappa (1/m) and e_ref
+    (rad); the input reference R weighs u against with `input_reference: feedforward`."""
+    n = out.shape[0]
+    np.arctan(kappa[:n], out=out[:, 0])
+    np.negative(e_ref[:n], out=out[:, 1])
+    return out
+
+
 class FallbackPlan:
     """The last good plan, replayed shifted in time after solver failures. Degraded steps (each
     replayed step) are counted until `max_steps` consecutive accurate solves clear the count, so
@@ -197,8 +207,7 @@ class LtvMpc:
         c_stages[:, E_PSI] -= (kappa[:n] * ds_k - kappa[0] * ds_k[0]) * cfg.mpc_period
         x_ref[:, E_PSI] = e_ref   # the other columns stay zero
         if self._feedforward:
-            np.arctan(kappa[:n], out=u_ref[:, 0])
-            np.negative(e_ref[:n], out=u_ref[:, 1])
+            input_feedforward(kappa, e_ref, u_ref)
         losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
         tight = self._tightening(losm_b)
         u_lo, u_hi = self._input_box(cfg.input_limit - tight["u"])

@@ -35,7 +35,7 @@ from .. import dynamics, kinematics
 from ..vehicle import VehicleParams
 from .config import MpcConfig
 from .layout import BETA, E_PSI, NU, NX, D, R, S
-from .ltvmpc import FallbackPlan, project_input
+from .ltvmpc import FallbackPlan, input_feedforward, project_input
 from .prediction_model import NP, FrenetModel, frenet_rhs_expr
 from .types import Command, MeasuredState, Reference, SolveStatus, validate_inputs
 
@@ -298,7 +298,7 @@ class Nmpc:
         v_w, u_prev = params[2 * n + 1:2 * n + 3], params[2 * n + 3:]
         target = np.zeros((n, NU))
         if cfg.input_reference == "feedforward":
-            target = np.column_stack([np.arctan(kappa), -e_ref[:n]])
+            input_feedforward(kappa, e_ref, target)
         us = np.zeros((n, NU))
         u = u_prev
         for k in range(n):

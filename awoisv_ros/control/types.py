@@ -93,18 +93,16 @@ def validate_inputs(meas: MeasuredState, ref: Reference, horizon: int, cfg: MpcC
         return "reference must provide numeric arrays kappa and e_psi_ref"
     if kappa.ndim != 1 or e_ref.ndim != 1 or kappa.size < horizon + 1 or e_ref.size < horizon + 1:
         return f"reference arrays must be 1-D with at least {horizon + 1} samples"
-    kappa, e_ref = kappa[:horizon + 1], e_ref[:horizon + 1]
-    # fast path (every control step): NaN fails each comparison, so only good input returns here;
+    # one max per array (every control step): it is NaN or Inf exactly when a sample is, and
     # max|kappa| |d| is max|kappa d| exactly (rounding is monotonic and sign-symmetric)
-    kappa_max, e_ref_max = float(np.abs(kappa).max()), float(np.abs(e_ref).max())
-    if e_ref_max < math.pi / 2 and kappa_max <= 1.0 and kappa_max * abs(meas.d) < 0.9:
-        return ""
-    if not (np.isfinite(kappa).all() and np.isfinite(e_ref).all()):
+    kappa_max = float(np.abs(kappa[:horizon + 1]).max())
+    e_ref_max = float(np.abs(e_ref[:horizon + 1]).max())
+    if not (math.isfinite(kappa_max) and math.isfinite(e_ref_max)):
         return "reference has NaN/Inf values"
-    if (np.abs(e_ref) >= math.pi / 2).any():
+    if e_ref_max >= math.pi / 2:
         return "reference relative heading outside (-pi/2, pi/2)"
-    if (np.abs(kappa) > 1.0).any():
+    if kappa_max > 1.0:
         return "reference curvature above 1 1/m"
-    if (np.abs(kappa * meas.d) >= 0.9).any():
+    if kappa_max * abs(meas.d) >= 0.9:
         return "|kappa d| >= 0.9: the vehicle is near the path's centre of curvature"
     return ""
