@@ -1,4 +1,8 @@
 """The nodes' bounded stats log: keeps pairs in order, stops at its capacity and counts the rest."""
+import json
+import subprocess
+import sys
+
 from awoisv_ros.nodes.sample_log import SampleLog
 
 
@@ -11,16 +15,29 @@ def test_pairs_are_kept_in_order_up_to_the_capacity():
     assert log.column(1).tolist() == [0, 7, 14]
 
 
-def _rss_bytes() -> int:
+# Run in a fresh interpreter: in the suite's own process the allocator may hand back pages that an
+# earlier test left resident, and then neither the resident set nor the page faults say anything.
+_PROBE = """
+import json, resource
+from awoisv_ros.nodes.sample_log import SampleLog
+def rss():
     with open("/proc/self/statm") as fh:
-        return int(fh.read().split()[1]) * 4096
+        return int(fh.read().split()[1]) * resource.getpagesize()
+def faults():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+before = rss()
+log = SampleLog(1_000_000)                   # 16 MB
+built, faults_built = rss(), faults()
+for k in range(200_000):                     # 3.2 MB of samples, about 780 pages
+    log.add(k, k)
+print(json.dumps({"construct": built - before, "fill_rss": rss() - built,
+                  "fill_faults": faults() - faults_built}))
+"""
 
 
-def test_the_log_is_resident_from_the_start_and_does_not_grow_as_it_fills():
-    before = _rss_bytes()
-    log = SampleLog(1_000_000)            # 16 MB
-    built = _rss_bytes()
-    for k in range(200_000):              # 3.2 MB of samples
-        log.add(k, k)
-    assert built - before >= 15_000_000, "pages not touched at construction"
-    assert _rss_bytes() - built < 1_000_000, "the log grew the resident set as it filled"
+def test_the_log_is_resident_from_the_start_and_does_not_fault_as_it_fills():
+    out = subprocess.run([sys.executable, "-c", _PROBE], capture_output=True, text=True, check=True)
+    probe = json.loads(out.stdout)
+    assert probe["construct"] >= 15_000_000, f"pages not touched at construction: {probe}"
+    assert probe["fill_rss"] < 1_000_000, f"the log grew the resident set as it filled: {probe}"
+    assert probe["fill_faults"] < 100, f"filling the log faulted pages in: {probe}"
