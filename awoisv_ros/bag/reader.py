@@ -2,7 +2,7 @@
 
 `read_run(path) -> BagRun`. Every stamped project topic becomes a `Series` (stamps in ns plus
 named arrays); the per-cycle controller status (/awoisv/mpc_status) defines the control steps.
-Layouts are those of awoisv_ros/nodes/conversions.py (docs/ros.md).
+Layouts: awoisv_ros.topic_layout and nodes/conversions.py (docs/ros.md).
 """
 from __future__ import annotations
 
@@ -14,11 +14,9 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from ..topic_layout import FRENET_STATE_FIELDS, HORIZON_JOINTS
 from .recover import BagError, mcap_file, scan_mcap
 from .writer import TYPESTORE
-
-_HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
-_FRENET_STATE_FIELDS = ("s", "d", "e_psi", "beta", "r", "v")   # point 0's effort (nodes/conversions.py)
 
 
 @dataclass
@@ -87,14 +85,14 @@ def _joint_state(m) -> dict:
 def _horizon(m) -> dict:
     """Stage 0 of the reference (HORIZON_JOINTS) and the measured Frenet state, its fields named
     measured_<field> (NaN when the message carries none)."""
-    if tuple(m.joint_names) != _HORIZON_JOINTS or not m.points:
+    if tuple(m.joint_names) != HORIZON_JOINTS or not m.points:
         raise ValueError("unexpected reference_horizon layout")
     first = np.asarray(m.points[0].positions, dtype=float)
     state = np.asarray(m.points[0].effort, dtype=float)
-    if state.size != len(_FRENET_STATE_FIELDS):
-        state = np.full(len(_FRENET_STATE_FIELDS), np.nan)
-    return {**dict(zip(_HORIZON_JOINTS, first)),
-            **{f"measured_{name}": value for name, value in zip(_FRENET_STATE_FIELDS, state)}}
+    if state.size != len(FRENET_STATE_FIELDS):
+        state = np.full(len(FRENET_STATE_FIELDS), np.nan)
+    return {**dict(zip(HORIZON_JOINTS, first)),
+            **{f"measured_{name}": value for name, value in zip(FRENET_STATE_FIELDS, state)}}
 
 
 def _status(m) -> dict:

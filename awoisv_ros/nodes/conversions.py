@@ -4,10 +4,10 @@ Every `*_from_msg` raises MalformedMessage (a ValueError naming the field) for N
 array size or unknown joint names, so nodes can drop the message and count it. Layouts of the
 standard messages used with a project meaning (docs/ros.md):
 - Reference horizon, trajectory_msgs/JointTrajectory, one per odometry sample and the only
-  input of the controller: joint_names = HORIZON_JOINTS, point k holds their values at MPC stage
-  k, time_from_start = k * mpc_period; point 0's `effort` holds the measured Frenet state the
-  horizon was looked up for, FRENET_STATE_FIELDS (s, d (m, > 0 left), e_psi (rad), beta (rad),
-  r (rad/s), v (m/s)); the other points' effort is empty.
+  input of the controller: joint_names = HORIZON_JOINTS (awoisv_ros.topic_layout), point k
+  holds their values at MPC stage k, time_from_start = k * mpc_period; point 0's `effort` holds
+  the measured Frenet state the horizon was looked up for, FRENET_STATE_FIELDS (s, d (m, > 0
+  left), e_psi (rad), beta (rad), r (rad/s), v (m/s)); the other points' effort is empty.
 - steer_cmd, geometry_msgs/Vector3Stamped: x = theta_R, y = beta_R (rad), z = 0.
 - speed_cmd, geometry_msgs/Vector3Stamped: x = speed set-point (m/s), y = acceleration limit
   (m/s^2, > 0), z = 1 for a safe stop (hold wheels, decelerate at y to standstill) else 0.
@@ -26,9 +26,9 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from ..topic_layout import FRENET_STATE_FIELDS, HORIZON_JOINTS
+
 NS = 1_000_000_000
-HORIZON_JOINTS = ("s", "kappa", "e_psi_ref", "v_ref", "v_cmd", "psi_path")
-FRENET_STATE_FIELDS = ("s", "d", "e_psi", "beta", "r", "v")   # the MeasuredState field order
 
 
 class MalformedMessage(ValueError):

@@ -1,0 +1,41 @@
+"""The shared message layouts: one source for the nodes and the bag reader, importable without rclpy."""
+import subprocess
+import sys
+
+import pytest
+
+from awoisv_ros.control.layout import STATE_NAMES
+from awoisv_ros.control.types import MeasuredState
+from awoisv_ros.topic_layout import FRENET_STATE_FIELDS, HORIZON_JOINTS
+
+
+def test_the_measured_state_fields_are_the_controller_state_then_the_speed():
+    assert FRENET_STATE_FIELDS == STATE_NAMES + ("v",)
+    state = MeasuredState(*range(1, 7))
+    assert [getattr(state, name) for name in FRENET_STATE_FIELDS] == [1, 2, 3, 4, 5, 6]
+    assert len(set(HORIZON_JOINTS)) == len(HORIZON_JOINTS)
+
+
+_BLOCK_ROS = """
+import sys
+class _NoRos:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in {"rclpy", "nav_msgs", "sensor_msgs", "trajectory_msgs", "geometry_msgs"}:
+            raise ImportError("blocked: " + name)
+sys.meta_path.insert(0, _NoRos())
+import awoisv_ros.topic_layout, awoisv_ros.bag.reader
+from awoisv_ros.bag.reader import FRENET_STATE_FIELDS
+from awoisv_ros.topic_layout import FRENET_STATE_FIELDS as shared
+assert FRENET_STATE_FIELDS is shared
+print("ok")
+"""
+
+
+def test_the_bag_reader_uses_the_shared_layout_without_rclpy():
+    out = subprocess.run([sys.executable, "-c", _BLOCK_ROS], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+def test_the_nodes_write_the_same_layout():
+    cv = pytest.importorskip("awoisv_ros.nodes.conversions")
+    assert cv.HORIZON_JOINTS is HORIZON_JOINTS and cv.FRENET_STATE_FIELDS is FRENET_STATE_FIELDS
