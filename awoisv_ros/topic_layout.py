@@ -1,5 +1,5 @@
-"""Layouts of the standard ROS messages that carry a project meaning, shared by the nodes that
-write them (nodes/conversions.py) and the ROS-free bag reader (bag/reader.py); docs/ros.md.
+"""Field names of the reference_horizon message, shared by the nodes that write and read it
+(nodes/conversions.py, nodes/qos.py) and the ROS-free bag reader (bag/reader.py); docs/ros.md.
 
 reference_horizon (trajectory_msgs/JointTrajectory): joint_names = HORIZON_JOINTS, point k holds
 their values at MPC stage k (s m, kappa 1/m, e_psi_ref rad, v_ref and v_cmd m/s, psi_path rad);

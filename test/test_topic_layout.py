@@ -1,12 +1,17 @@
-"""The shared message layouts: one source for the nodes and the bag reader, importable without rclpy."""
+"""The shared reference_horizon field names: one source for the nodes and the bag reader,
+importable without rclpy."""
 import subprocess
 import sys
+from dataclasses import fields
+from pathlib import Path
 
 import pytest
 
 from awoisv_ros.control.layout import STATE_NAMES
 from awoisv_ros.control.types import MeasuredState
 from awoisv_ros.topic_layout import FRENET_STATE_FIELDS, HORIZON_JOINTS
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_the_measured_state_fields_are_the_controller_state_then_the_speed():
@@ -18,12 +23,17 @@ def test_the_measured_state_fields_are_the_controller_state_then_the_speed():
 
 _BLOCK_ROS = """
 import sys
+from pathlib import Path
+def _is_ros(top):
+    return top.startswith(("rcl", "rosidl", "rmw", "ament")) or top.endswith(("_msgs", "_interfaces"))
 class _NoRos:
     def find_spec(self, name, path=None, target=None):
-        if name.split(".")[0] in {"rclpy", "nav_msgs", "sensor_msgs", "trajectory_msgs", "geometry_msgs"}:
+        if _is_ros(name.split(".")[0]):
             raise ImportError("blocked: " + name)
 sys.meta_path.insert(0, _NoRos())
-import awoisv_ros.topic_layout, awoisv_ros.bag.reader
+import awoisv_ros
+assert Path(awoisv_ros.__file__).resolve().is_relative_to(Path.cwd()), awoisv_ros.__file__
+import awoisv_ros.bag.reader
 from awoisv_ros.bag.reader import FRENET_STATE_FIELDS
 from awoisv_ros.topic_layout import FRENET_STATE_FIELDS as shared
 assert FRENET_STATE_FIELDS is shared
@@ -32,10 +42,12 @@ print("ok")
 
 
 def test_the_bag_reader_uses_the_shared_layout_without_rclpy():
-    out = subprocess.run([sys.executable, "-c", _BLOCK_ROS], capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-c", _BLOCK_ROS], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
 
 
-def test_the_nodes_write_the_same_layout():
+def test_the_nodes_write_and_read_the_same_layout():
     cv = pytest.importorskip("awoisv_ros.nodes.conversions")
     assert cv.HORIZON_JOINTS is HORIZON_JOINTS and cv.FRENET_STATE_FIELDS is FRENET_STATE_FIELDS
+    # HorizonData is built by field name from the message's columns: its arrays carry the joints' names
+    assert {f.name for f in fields(cv.HorizonData)} >= set(HORIZON_JOINTS)

@@ -158,7 +158,9 @@ def horizon_msg(stamp: Time, frame_id: str, horizon, v_cmd, state,
     message. Its publisher must be done with it: a DDS publish has serialised it already, and an
     in-process subscriber must not keep it beyond its callback (intra_process.py).
     """
-    columns = (horizon.s, horizon.kappa, horizon.e_psi_ref, horizon.v_ref, v_cmd, horizon.psi_path)
+    by_name = {"s": horizon.s, "kappa": horizon.kappa, "e_psi_ref": horizon.e_psi_ref, "v_ref": horizon.v_ref,
+               "v_cmd": v_cmd, "psi_path": horizon.psi_path}
+    columns = [by_name[name] for name in HORIZON_JOINTS]
     stages, width, dt_ns = horizon.s.size, len(columns), round(horizon.dt * NS)
     table = np.empty((stages, width))
     for j, column in enumerate(columns):   # column assignment broadcasts a scalar v_cmd
@@ -202,7 +204,7 @@ def horizon_from_msg(msg: JointTrajectory) -> HorizonData:
     dt = times[1] - times[0]
     if dt <= 0.0 or any(abs(b - a - dt) > 1e-6 for a, b in zip(times, times[1:])):
         raise MalformedMessage("reference_horizon time_from_start: stages must be equally spaced")
-    return HorizonData(*table.T.copy(), dt=dt, state=tuple(state))
+    return HorizonData(**dict(zip(HORIZON_JOINTS, table.T.copy())), dt=dt, state=tuple(state))
 
 
 # ---- commands -----------------------------------------------------------------------------------

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ..topic_layout import FRENET_STATE_FIELDS, HORIZON_JOINTS
 from . import faults, intra_process
 
 HIGH_RATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
@@ -56,8 +57,8 @@ _TABLE = (
     Topic("/awoisv/reference_path", "nav_msgs/msg/Path", "latched", "path_preprocessor",
           "reference path (frame odom), pose orientation = path heading"),
     Topic("/awoisv/reference_horizon", "trajectory_msgs/msg/JointTrajectory", "high_rate",
-          "path_preprocessor", "reference at the N+1 MPC stages (joints s, kappa, e_psi_ref, v_ref, "
-          "v_cmd, psi_path) and, in point 0's effort, the measured Frenet state (s, d, e_psi, beta, r, v)"),
+          "path_preprocessor", f"reference at the N+1 MPC stages (joints {', '.join(HORIZON_JOINTS)}) and, in "
+          f"point 0's effort, the measured Frenet state ({', '.join(FRENET_STATE_FIELDS)})"),
     Topic("/awoisv/steer_cmd", "geometry_msgs/msg/Vector3Stamped", "high_rate", "mpc_solver",
           "x = theta_R, y = beta_R (rad), z = 0"),
     Topic("/awoisv/speed_cmd", "geometry_msgs/msg/Vector3Stamped", "high_rate", "mpc_solver",
