@@ -36,6 +36,8 @@ import awoisv_ros  # noqa: F401  (first: single-threaded BLAS before numpy loads
 # isort: split
 import numpy as np
 
+from awoisv_ros.closed_loop.bench import python_speed_ms, python_speed_text
+
 RESULT_FILE = "closed_loop_speed.json"
 TARGETS = {"realtime_factor": 25.0, "cli_start_s": 1.0}
 CLIS = {"awoisv-sim": "awoisv_ros.closed_loop.cli", "awoisv-cases": "awoisv_ros.closed_loop.cases",
@@ -222,7 +224,8 @@ def _verdict(ok) -> str:
 def report_lines(report: dict) -> list[str]:
     """The printed summary: every figure next to its target."""
     lines = [f"closed-loop speed benchmark, {report['started']} (load average at start "
-             f"{report['load_average_start']}, at end {report['load_average_end']}, {os.cpu_count()} CPUs)"]
+             f"{report['load_average_start']}, at end {report['load_average_end']}, {os.cpu_count()} CPUs; "
+             f"{python_speed_text(report['python_speed_ms'])})"]
     if "plant" in report:
         lines += _plant_lines(report)
     if "closed_loop" in report:
@@ -305,7 +308,8 @@ def main(argv=None) -> int:
         _parser().error(f"--runs: must be >= 1, got {args.runs}")
     quick = args.quick
     report = {"started": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "quick": quick,
-              "load_average_start": [round(x, 2) for x in os.getloadavg()]}
+              "load_average_start": [round(x, 2) for x in os.getloadavg()],
+              "python_speed_ms": [round(python_speed_ms(), 2)]}
     sections = set(args.sections)
     if "plant" in sections:
         report["plant"] = plant_timing(200 if quick else 2000)
@@ -330,6 +334,7 @@ def main(argv=None) -> int:
                                                   ["ltvmpc", "ft-ltvmpc", "nmpc"] if quick else
                                                   ["ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc"])
     report["load_average_end"] = [round(x, 2) for x in os.getloadavg()]
+    report["python_speed_ms"].append(round(python_speed_ms(), 2))
     lines = report_lines(report)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / RESULT_FILE).write_text(json.dumps(report, indent=2, allow_nan=False) + "\n")

@@ -46,6 +46,7 @@ import numpy as np
 import yaml
 
 from awoisv_ros.bag.reader import read_run
+from awoisv_ros.closed_loop.bench import python_speed_ms, python_speed_text
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.runner import PLANT_RT_PRIORITY, TRACKER_RT_PRIORITY, HilOptions, run_hil
 
@@ -165,13 +166,13 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
             plant_rt_priority: int | None = None, progress: bool | None = False, two_hosts: bool = False) -> dict:
     """One real-time run and its timing figures; progress: the runner's scenario-time bar on stderr
     (None: only on a terminal); two_hosts: the vehicle side on its own host across a veth link."""
-    load_before = os.getloadavg()
+    load_before, speed_before = os.getloadavg(), python_speed_ms()
     result = run_hil(HilOptions(scenario=scenario, duration=duration, realtime=True, out=str(out_dir),
                                 report=False, compose_tracker=compose_tracker, niceness=niceness,
                                 rt_priority=rt_priority, plant_rt_priority=plant_rt_priority,
                                 progress=progress, two_hosts=two_hosts),
                      log=lambda *a: None)
-    load_after = os.getloadavg()
+    load_after, speed_after = os.getloadavg(), python_speed_ms()
     can = _stats_file(result.run_dir, "can_bridge_stats.json")
     latency = dict(zip(can.get("latency_stamp_ns", []), can.get("latency_ms", [])))
     pre = _stats_file(result.run_dir, "path_preprocessor_stats.json")
@@ -214,6 +215,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "ecu_timeouts": plant.get("timeouts"), "safe_stop_cycles": can.get("safe_stop_cycles"),
         "cpu_ms_per_period": {k: round(v / ticks * 1e3, 3) for k, v in result.cpu_s.items()},
         "load_average_1min": [round(load_before[0], 2), round(load_after[0], 2)], "cpus": os.cpu_count(),
+        "python_speed_ms": [round(speed_before, 2), round(speed_after, 2)],
         "cpu_latency_request": result.cpu_latency_request, "tracker_scheduling": result.tracker_scheduling,
         "plant_scheduling": result.plant_scheduling,
         "niceness": niceness if os.geteuid() == 0 or niceness >= 0 else 0,
@@ -282,7 +284,7 @@ def main(argv=None) -> int:
               f"deadline misses {r['deadline_misses']} of {r['odometry_samples']}; plant: missed periods "
               f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of "
               f"{r['plant_ticks']}; nice {r['niceness']}; "
-              f"load {r['load_average_1min']}")
+              f"load {r['load_average_1min']}; {python_speed_text(r['python_speed_ms'])}")
         step = r["controller_step"]
         print("  stages, median / p99 ms: " + "; ".join(
             f"{name} {st['median_ms']:.2f} / {st['p99_ms']:.2f}" for name, st in r["stages"].items() if st)

@@ -22,6 +22,7 @@ def test_bench_writes_json_with_expected_keys(tmp_path):
     machine = report["machine"]
     assert machine["cpu_count"] >= 1 and machine["python"].startswith("3.")
     assert len(machine["load_average"]) == 3
+    assert len(report["python_speed_ms"]) == 2 and min(report["python_speed_ms"]) > 0.0   # the gauge, start and end
     assert report["recording"] == {"scenario": "case2", "speed_mps": 5.0, "controller": "ltvmpc",
                                    "steps_recorded": 80, "warmup_dropped": 20, "timed_steps": 60,
                                    "sim_time_s": pytest.approx(1.6), "measurement_noise": True}

@@ -53,6 +53,20 @@ def machine_info() -> dict:
             "libraries": versions, "load_average": [round(x, 2) for x in os.getloadavg()]}
 
 
+def python_speed_text(speed_ms) -> str:
+    """The gauge at start and end of a benchmark, as printed."""
+    return f"python speed sum(range(10**6)) {speed_ms[0]:.1f} -> {speed_ms[1]:.1f} ms"
+
+
+def python_speed_ms() -> float:
+    """The interpreter's speed on this machine now: best of 5 timings of sum(range(10**6)), in ms
+    (as `python -m timeit`). A gauge printed beside timing figures: on the project's 2-core VM it
+    read 9.4 ms in a fast state and 25 ms in a slow one, and every timing followed it."""
+    import timeit
+
+    return min(timeit.repeat("sum(range(10**6))", number=10, repeat=5)) / 10 * 1e3
+
+
 class _RecordingController:
     """Passes steps through to a controller and keeps each (measured, reference) pair."""
 
@@ -301,6 +315,7 @@ def main(argv=None) -> int:
         parser.error(f"--steps + --warmup: must be >= {SMOOTHNESS_WINDOW} (the recording run's metrics need "
                      f"that many samples), got {args.steps + args.warmup}")
     started, machine = time.perf_counter(), machine_info()
+    speed_start = python_speed_ms()
     settings = settings_from_args(args)
     try:
         vehicle, mpc, plant = settings.load()
@@ -325,6 +340,7 @@ def main(argv=None) -> int:
         "runs": runs,
         "targets": {TARGET_CONTROLLER: targets},
         "load_average_end": [round(x, 2) for x in os.getloadavg()],
+        "python_speed_ms": [round(speed_start, 2), round(python_speed_ms(), 2)],
         "runtime_s": time.perf_counter() - started,
     }
     args.out.mkdir(parents=True, exist_ok=True)
@@ -332,7 +348,7 @@ def main(argv=None) -> int:
     if not args.quiet:
         print(format_table(results, targets))
         print(f"machine: {machine['cpu_count']} CPUs, Python {machine['python']}, load average at start "
-              f"{machine['load_average']} -> {args.out / RESULT_FILE}")
+              f"{machine['load_average']}, {python_speed_text(report['python_speed_ms'])} -> {args.out / RESULT_FILE}")
     return 0
 
 
