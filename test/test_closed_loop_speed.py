@@ -25,5 +25,6 @@ def test_quick_run_reports_every_figure(tmp_path, capsys):
     assert ctrl["controllers"]["ft-ltvmpc"]["samples"] == 60
     assert set(ctrl["targets"]) == {"step_time_median_ms", "step_time_p99_ms", "speedup_vs_nmpc"}
     printed = capsys.readouterr().out
-    for text in ("python speed sum(range(10**6))", "reference (Python)", "real-time factor (wall)", "target >= 25x", "--help", "speedup_vs_nmpc >= 25"):
+    for text in ("python speed sum(range(10**6))", "reference (Python)", "real-time factor (wall)", "target >= 25x",
+                 "--help", "speedup_vs_nmpc >= 25"):
         assert text in printed, text
