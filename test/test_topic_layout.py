@@ -21,28 +21,24 @@ def test_the_measured_state_fields_are_the_controller_state_then_the_speed():
     assert len(set(HORIZON_JOINTS)) == len(HORIZON_JOINTS)
 
 
-_BLOCK_ROS = """
+# as test_closed_loop_cli's start-up check: after the import, no ROS module is loaded
+_NO_ROS = """
 import sys
 from pathlib import Path
-def _is_ros(top):
-    return top.startswith(("rcl", "rosidl", "rmw", "ament")) or top.endswith(("_msgs", "_interfaces"))
-class _NoRos:
-    def find_spec(self, name, path=None, target=None):
-        if _is_ros(name.split(".")[0]):
-            raise ImportError("blocked: " + name)
-sys.meta_path.insert(0, _NoRos())
 import awoisv_ros
 assert Path(awoisv_ros.__file__).resolve().is_relative_to(Path.cwd()), awoisv_ros.__file__
 import awoisv_ros.bag.reader
 from awoisv_ros.bag.reader import FRENET_STATE_FIELDS
 from awoisv_ros.topic_layout import FRENET_STATE_FIELDS as shared
 assert FRENET_STATE_FIELDS is shared
-print("ok")
+def is_ros(top):
+    return top.startswith(("rcl", "rosidl", "rmw", "ament")) or top.endswith(("_msgs", "_interfaces"))
+print(",".join(sorted({m.split(".")[0] for m in sys.modules if is_ros(m.split(".")[0])})) or "ok")
 """
 
 
 def test_the_bag_reader_uses_the_shared_layout_without_rclpy():
-    out = subprocess.run([sys.executable, "-c", _BLOCK_ROS], capture_output=True, text=True, cwd=ROOT)
+    out = subprocess.run([sys.executable, "-c", _NO_ROS], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
 
 

@@ -19,8 +19,9 @@ from .layout import NX
 def lapack_inverse(s: np.ndarray) -> np.ndarray:
     """Inverse of the innovation covariance S (5, 5) through LAPACK's LU (dgetrf, dgetri), the
     inverse filterpy calls through `KalmanFilter.inv`: numpy.linalg.inv's argument checks and error
-    state handling cost 60 us per call on a cold cache here (the filter runs once per 20 ms), the
-    LAPACK wrappers 33 us. LinAlgError when S is singular (S = P + R with R > 0: not expected)."""
+    state handling cost more than the LAPACK calls on a cold cache (the filter runs once per 20 ms;
+    benchmarks.cold_cache times both). LinAlgError when S is singular (S = P + R with R > 0: not
+    expected)."""
     lu, piv, info = lapack.dgetrf(s)
     if info == 0:
         inverse, info = lapack.dgetri(lu, piv)
