@@ -4,12 +4,54 @@ dx/dt = A x + B u + c, u and c held over a step of length dt gives
 x+ = Ad x + Bd u + cd with expm([[A, B, c], [0, 0, 0]] dt) = [[Ad, Bd, cd], [0, I, 0], [0, 0, 1]].
 Stable for any dt when A is (unlike forward Euler: SPEC.md, eigenvalues down to -72 1/s at
 T_mpc = 0.25 s).
+
+`zoh` calls the compiled core of scipy.linalg.expm (Al-Mohy and Higham's scaling and squaring:
+`pick_pade_structure`, `pade_UV_calc` of scipy.linalg._matfuncs_expm) itself for the general,
+non-triangular matrix of every control step: scipy's public wrapper spends more on argument and
+bandwidth checks (its array-API batch wrapper) than on the exponential once other work has swept
+the caches between steps (benchmarks.cold_cache). The result is scipy.linalg.expm's bit for bit
+(test/test_discretization.py); triangular matrices, for which scipy takes another branch, and a
+scipy without that module go through scipy.linalg.expm.
 """
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import expm
+
+try:
+    from scipy.linalg._matfuncs_expm import pade_UV_calc, pick_pade_structure
+except ImportError:   # another scipy layout: the public function only
+    pick_pade_structure = pade_UV_calc = None
+
+
+def _expm_general(m: np.ndarray, dt: float, work: np.ndarray) -> np.ndarray:
+    """expm(dt m) for a matrix m with non-zero entries both below and above its diagonal, through
+    scipy's compiled core with scratch `work` (5, n, n); as scipy.linalg.expm's general branch."""
+    work[0] = dt * m
+    order, squarings = pick_pade_structure(work)
+    if order < 0:
+        raise MemoryError(f"scipy expm core could not allocate its work space (code {order})")
+    info = pade_UV_calc(work, order)
+    if info != 0:
+        raise RuntimeError(f"scipy expm core: LAPACK error {info}")
+    out = work[0]
+    for _ in range(squarings):
+        out = out @ out
+    return out
+
+
+def expm_steps(m: np.ndarray, dts: np.ndarray) -> np.ndarray:
+    """expm(dt m) for every dt in `dts` (s), shape (k, n, n): scipy.linalg.expm's values."""
+    n = m.shape[0]
+    triangular = not np.tril(m, -1).any() or not np.triu(m, 1).any()
+    if pick_pade_structure is None or triangular:
+        return expm(dts[:, None, None] * m[None])
+    work = np.empty((5, n, n))
+    out = np.empty((dts.size, n, n))
+    for i, dt in enumerate(dts):
+        out[i] = _expm_general(m, float(dt), work)
+    return out
 
 
 def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -20,5 +62,5 @@ def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts: ArrayLike) -> tuple[np
     m[:nx, :nx] = a
     m[:nx, nx:nx + nu] = b
     m[:nx, -1] = c
-    phi = expm(dts[:, None, None] * m[None])
+    phi = expm_steps(m, dts)
     return phi[:, :nx, :nx], phi[:, :nx, nx:nx + nu], phi[:, :nx, -1]
