@@ -127,3 +127,57 @@ def test_unknown_qp_backend_is_refused():
     from awoisv_ros.config_check import ConfigError
     with pytest.raises(ConfigError, match="qp_backend"):
         MpcConfig(qp_backend="gurobi")
+
+
+def _reference_update(qp, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_band, r_max, terminal_halfwidth,
+                      losm_a, losm_a_first, losm_b, c_delta, u_prev, rate_bound, rate_bound_first):
+    """MpcQp.update written row group by row group (the implementation the gather maps replaced):
+    (A values, q, l, u) as new arrays, from the problem's index views."""
+    from awoisv_ros.control.qp import INF
+    vals, v, n = qp._values.copy(), qp._views, qp.n
+    vals[v["a"]] = -ad.ravel()
+    vals[v["b"]] = -bd.ravel()
+    vals[qp._losm_idx] = qp._losm_sign * losm_b
+    vals[v["rate_now"]] = c_delta.ravel()
+    vals[v["rate_prev"]] = -c_delta.ravel()
+    q = qp.q.copy()
+    q[:qp.iu0] = (qp._q_state_scale * x_ref).ravel()
+    q[qp.iu0:qp.ieb0] = (qp._q_input_scale * u_ref).ravel()
+    lo, hi = qp.l.copy(), qp.u.copy()
+    lo[qp.r_init] = hi[qp.r_init] = x_init
+    lo[qp.r_dyn] = hi[qp.r_dyn] = c.ravel()
+    lo[v["band_lo"]], hi[v["band_hi"]] = -beta_band, beta_band
+    lo[v["yaw_lo"]], hi[v["yaw_hi"]] = -r_max, r_max
+    d_f, e_f = terminal_halfwidth
+    e_ref_n = x_ref[-1, 2]
+    lo[qp.r_term] = [-d_f, -INF, e_ref_n - e_f, -INF]
+    hi[qp.r_term] = [INF, d_f, INF, e_ref_n + e_f]
+    lo[qp.r_ubox].reshape(n, 2)[:], hi[qp.r_ubox].reshape(n, 2)[:] = u_lo, u_hi
+    lo[v["losm_lo"]], hi[v["losm_hi"]] = -losm_a, losm_a
+    lo[v["losm_first_lo"]], hi[v["losm_first_hi"]] = -losm_a_first, losm_a_first
+    lo[qp.r_rate], hi[qp.r_rate] = -rate_bound, rate_bound
+    prev_rate = c_delta @ u_prev
+    lo[v["rate_first"]] = prev_rate - rate_bound_first
+    hi[v["rate_first"]] = prev_rate + rate_bound_first
+    return vals, q, lo, hi
+
+
+def test_gathered_update_writes_what_the_row_by_row_writes_would(vehicle):
+    """update() fills A values, q, l and u by gathers through index maps: on random numbers it
+    must give the row-group-by-row-group writes bit for bit (every entry: the ones it does not
+    write per step keep their 0 / +-INF)."""
+    ctrl = LtvMpc(vehicle)
+    qp, n, nw = ctrl.qp, ctrl.n, vehicle.n_wheels
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        numbers = dict(x_init=rng.standard_normal(5), ad=rng.standard_normal((5, 5)), bd=rng.standard_normal((5, 2)),
+                       c=rng.standard_normal((n, 5)), x_ref=rng.standard_normal((n + 1, 5)),
+                       u_ref=rng.standard_normal((n, 2)), u_lo=-rng.uniform(0, 1, 2), u_hi=rng.uniform(0, 1, 2),
+                       beta_band=rng.uniform(), r_max=rng.uniform(), terminal_halfwidth=tuple(rng.uniform(0, 1, 2)),
+                       losm_a=rng.uniform(), losm_a_first=rng.uniform(), losm_b=rng.standard_normal(),
+                       c_delta=rng.standard_normal((nw, 2)), u_prev=rng.standard_normal(2),
+                       rate_bound=rng.uniform(), rate_bound_first=rng.uniform())
+        expected = _reference_update(qp, **numbers)
+        qp.update(**numbers)
+        for got, want in zip((qp._values, qp.q, qp.l, qp.u), expected):
+            np.testing.assert_array_equal(got, want)

@@ -37,6 +37,10 @@ from numpy.typing import ArrayLike
 from .layout import BETA, E_PSI, NU, NX, D, R
 
 INF = osqp.constant("OSQP_INFTY")  # OSQP's infinite bound (it clips larger values to it)
+# the per-step bound scalars of MpcQp.update, in the order it writes them after the constants
+_BOUND_SCALARS = ("zero", "inf", "-inf", "-beta_band", "beta_band", "-r_max", "r_max", "-d_f", "d_f",
+                  "e_lo", "e_hi", "-losm_a", "losm_a", "-losm_a_first", "losm_a_first", "-rate", "rate")
+_K = {name: i for i, name in enumerate(_BOUND_SCALARS)}
 
 
 @dataclass(frozen=True)
@@ -276,6 +280,55 @@ class MpcQp:
         # the one-sided rows keep their infinite side for good
         self.u[v["band_lo"]] = self.u[v["yaw_lo"]] = self.u[v["losm_lo"]] = INF
         self.l[v["band_hi"]] = self.l[v["yaw_hi"]] = self.l[v["losm_hi"]] = -INF
+        self._build_gather_maps()
+
+    def _build_gather_maps(self) -> None:
+        """Index maps of `update`: this step's A values are one gather from [Ad, Bd, C_delta, b]
+        times a sign, and l, u are each one gather from [x_init, c, u_lo, u_hi, the first
+        steering-rate bounds, the bound scalars and the constants 0, +-INF], so a step writes three
+        arrays with a few numpy calls instead of a few dozen slice writes (the cost of those calls,
+        not of the copying, is what a step pays once other work has swept the caches)."""
+        n, nw, v = self.n, self.n_wheels, self._views
+        # A values: source [Ad (NX*NX), Bd (NX*NU), C_delta (nw*NU), losm_b]
+        a_src = np.arange(NX * NX)
+        b_src = NX * NX + np.arange(NX * NU)
+        c_src = NX * NX + NX * NU + np.arange(nw * NU)
+        losm_src = NX * NX + NX * NU + nw * NU
+        self._a_src = np.empty(losm_src + 1)
+        self._a_pos = np.concatenate([v["a"].ravel(), v["b"].ravel(), self._losm_idx,
+                                      v["rate_now"].ravel(), v["rate_prev"].ravel()])
+        self._a_gather = np.concatenate([np.tile(a_src, n), np.tile(b_src, n), np.full(2 * n, losm_src),
+                                         np.tile(c_src, n), np.tile(c_src, n - 1)])
+        self._a_sign = np.concatenate([np.full(NX * NX * n, -1.0), np.full(NX * NU * n, -1.0), self._losm_sign,
+                                       np.ones(nw * NU * n), np.full(nw * NU * (n - 1), -1.0)])
+        # bounds: source [x_init (NX), c (n*NX), u_lo (NU), u_hi (NU), first rate lo (nw), hi (nw), scalars]
+        offsets = np.cumsum([0, NX, n * NX, NU, NU, nw, nw])
+        o_x, o_c, o_ulo, o_uhi, o_rlo, o_rhi, o_k = (int(o) for o in offsets)
+        self._bound_scalars = np.zeros(len(_BOUND_SCALARS))
+        self._bound_scalars[[_K["inf"], _K["-inf"]]] = INF, -INF
+        self._b_src = np.empty(o_k + len(_BOUND_SCALARS))
+        self._b_parts = (slice(o_x, o_c), slice(o_c, o_ulo), slice(o_ulo, o_uhi), slice(o_uhi, o_rlo),
+                         slice(o_rlo, o_rhi), slice(o_rhi, o_k), slice(o_k, None))
+        constant = {0.0: o_k + _K["zero"], INF: o_k + _K["inf"], -INF: o_k + _K["-inf"]}
+        maps = []
+        for fixed in (self.l, self.u):   # every entry not written per step holds 0 or +-INF
+            maps.append(np.array([constant[float(value)] for value in fixed], dtype=np.int64))
+        lo_map, hi_map = maps
+        lo_map[self.r_init] = hi_map[self.r_init] = o_x + np.arange(NX)
+        lo_map[self.r_dyn] = hi_map[self.r_dyn] = o_c + np.arange(n * NX)
+        lo_map[v["band_lo"]], hi_map[v["band_hi"]] = o_k + _K["-beta_band"], o_k + _K["beta_band"]
+        lo_map[v["yaw_lo"]], hi_map[v["yaw_hi"]] = o_k + _K["-r_max"], o_k + _K["r_max"]
+        term = self.r_term.start   # rows d+, d-, e+, e- (d_N + eps >= -d_f, d_N - eps <= d_f, ...)
+        lo_map[term:term + 4] = [o_k + _K["-d_f"], o_k + _K["-inf"], o_k + _K["e_lo"], o_k + _K["-inf"]]
+        hi_map[term:term + 4] = [o_k + _K["inf"], o_k + _K["d_f"], o_k + _K["inf"], o_k + _K["e_hi"]]
+        lo_map[self.r_ubox] = np.tile(o_ulo + np.arange(NU), n)
+        hi_map[self.r_ubox] = np.tile(o_uhi + np.arange(NU), n)
+        lo_map[v["losm_lo"]], hi_map[v["losm_hi"]] = o_k + _K["-losm_a"], o_k + _K["losm_a"]
+        lo_map[v["losm_first_lo"]], hi_map[v["losm_first_hi"]] = o_k + _K["-losm_a_first"], o_k + _K["losm_a_first"]
+        lo_map[self.r_rate], hi_map[self.r_rate] = o_k + _K["-rate"], o_k + _K["rate"]
+        lo_map[v["rate_first"]] = o_rlo + np.arange(nw)
+        hi_map[v["rate_first"]] = o_rhi + np.arange(nw)
+        self._lo_map, self._hi_map = lo_map, hi_map
 
     def _index_views(self) -> dict:
         """(stage, entry)-shaped index arrays into the A values; slices (strided over the row
@@ -304,33 +357,27 @@ class MpcQp:
         losm_a_first: the (untightened) bound of stage 0, which must keep u_prev feasible;
         c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| between stages (rad);
         rate_bound_first: max |delta change| from u_prev to u_0 (rad, one control period).
-        Every write goes through precomputed (stage, entry) index views or slices, broadcasting
-        the shared per-stage values."""
-        vals, v, n = self._values, self._views, self.n
-        vals[v["a"]] = -ad.ravel()
-        vals[v["b"]] = -bd.ravel()
-        vals[self._losm_idx] = self._losm_sign * losm_b
-        vals[v["rate_now"]] = c_delta.ravel()
-        vals[v["rate_prev"]] = -c_delta.ravel()
+        The values are gathered through the maps of _build_gather_maps."""
+        src = self._a_src
+        np.concatenate((ad.ravel(), bd.ravel(), c_delta.ravel(), (losm_b,)), out=src)
+        vals = self._values
+        vals[self._a_pos] = src[self._a_gather] * self._a_sign
         np.multiply(self._q_state_scale, x_ref, out=self._q_states)
         np.multiply(self._q_input_scale, u_ref, out=self._q_inputs)
-        lo, hi = self.l, self.u
-        lo[self.r_init] = hi[self.r_init] = x_init
-        lo[self.r_dyn] = hi[self.r_dyn] = c.ravel()
-        lo[v["band_lo"]], hi[v["band_hi"]] = -beta_band, beta_band
-        lo[v["yaw_lo"]], hi[v["yaw_hi"]] = -r_max, r_max
         d_f, e_f = terminal_halfwidth
-        e_ref_n = x_ref[-1, E_PSI]
-        lo[self.r_term] = [-d_f, -INF, e_ref_n - e_f, -INF]
-        hi[self.r_term] = [INF, d_f, INF, e_ref_n + e_f]
-        lo[self.r_ubox].reshape(n, NU)[:], hi[self.r_ubox].reshape(n, NU)[:] = u_lo, u_hi
-        lo[v["losm_lo"]], hi[v["losm_hi"]] = -losm_a, losm_a
-        lo[v["losm_first_lo"]], hi[v["losm_first_hi"]] = -losm_a_first, losm_a_first
-        lo[self.r_rate], hi[self.r_rate] = -rate_bound, rate_bound
+        e_ref_n = float(x_ref[-1, E_PSI])
+        k = self._bound_scalars   # in _BOUND_SCALARS order (zero, +-inf stay)
+        k[3:] = (-beta_band, beta_band, -r_max, r_max, -d_f, d_f, e_ref_n - e_f, e_ref_n + e_f,
+                 -losm_a, losm_a, -losm_a_first, losm_a_first, -rate_bound, rate_bound)
         prev_rate = c_delta @ u_prev
-        lo[v["rate_first"]] = prev_rate - rate_bound_first
-        hi[v["rate_first"]] = prev_rate + rate_bound_first
-        self.backend.update(self.q, lo, hi, vals)
+        b_src, (p_x, p_c, p_ulo, p_uhi, p_rlo, p_rhi, p_k) = self._b_src, self._b_parts
+        b_src[p_x], b_src[p_c], b_src[p_ulo], b_src[p_uhi] = x_init, c.ravel(), u_lo, u_hi
+        np.subtract(prev_rate, rate_bound_first, out=b_src[p_rlo])
+        np.add(prev_rate, rate_bound_first, out=b_src[p_rhi])
+        b_src[p_k] = k
+        np.take(b_src, self._lo_map, out=self.l, mode="clip")   # clip: unbuffered (valid maps)
+        np.take(b_src, self._hi_map, out=self.u, mode="clip")
+        self.backend.update(self.q, self.l, self.u, vals)
 
     def solve(self) -> QpSolution:
         t0 = time.perf_counter()
