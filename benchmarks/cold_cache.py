@@ -6,7 +6,8 @@ back to back (warm), per call.
 
 Pieces: numpy.linalg.inv and the LAPACK inverse the error filter uses (error_filter.lapack_inverse)
 on the filter's 5 x 5 innovation covariance, one filter update, the ZOH matrix exponentials of one
-step, and the whole FT-LTVMPC step. Prints the median per call (us) cold and warm; writes
+step (discretization.zoh, which calls scipy's compiled expm core) and the same exponentials through
+the public scipy.linalg.expm, and the whole FT-LTVMPC step. Prints the median per call (us) cold and warm; writes
 cold_cache.json into DIR when given. A figure for docs/results.md, not a target.
 """
 from __future__ import annotations
@@ -26,6 +27,8 @@ RESULT_FILE = "cold_cache.json"
 
 def _pieces(vehicle, mpc, pairs):
     """name -> callable(i) for the i-th replayed pair."""
+    from scipy.linalg import expm
+
     from awoisv_ros.control import make_controller
     from awoisv_ros.control.discretization import zoh
     from awoisv_ros.control.error_filter import FilteredError, lapack_inverse
@@ -41,11 +44,15 @@ def _pieces(vehicle, mpc, pairs):
     f0, a, b = ft.model.linearize_point(x, u, 0.02, 5.0)
     c = f0 - a @ x - b @ u
     steps = [mpc.mpc_period, mpc.control_period]
+    m = np.zeros((8, 8))
+    m[:5, :5], m[:5, 5:7], m[:5, 7] = a, b, c
+    batch = np.array(steps)[:, None, None] * m[None]
     return {
         "numpy.linalg.inv (5x5)": lambda i: np.linalg.inv(s),
         "lapack_inverse (5x5)": lambda i: lapack_inverse(s),
         "filter update": lambda i: filt.update(errors[i], a_e, drive),
         "zoh (two step lengths)": lambda i: zoh(a, b, c, steps),
+        "scipy.linalg.expm (same)": lambda i: expm(batch),
         "ft-ltvmpc step": lambda i: ft.step(*pairs[i]),
     }
 

@@ -41,10 +41,23 @@ def _expm_general(m: np.ndarray, dt: float, work: np.ndarray) -> np.ndarray:
     return out
 
 
+_OFF_DIAGONAL: dict[int, tuple[np.ndarray, np.ndarray]] = {}   # n -> flat indices below, above the diagonal
+
+
+def _triangular(m: np.ndarray) -> bool:
+    """True when the square matrix m has no non-zero entry below or none above its diagonal."""
+    n = m.shape[0]
+    if n not in _OFF_DIAGONAL:
+        _OFF_DIAGONAL[n] = (np.flatnonzero(np.tri(n, k=-1)), np.flatnonzero(np.tri(n, k=-1).T))
+    below, above = _OFF_DIAGONAL[n]
+    flat = m.ravel()
+    return not flat.take(below).any() or not flat.take(above).any()
+
+
 def expm_steps(m: np.ndarray, dts: np.ndarray) -> np.ndarray:
     """expm(dt m) for every dt in `dts` (s), shape (k, n, n): scipy.linalg.expm's values."""
     n = m.shape[0]
-    triangular = not np.tril(m, -1).any() or not np.triu(m, 1).any()
+    triangular = _triangular(m)
     if pick_pade_structure is None or triangular:
         return expm(dts[:, None, None] * m[None])
     work = np.empty((5, n, n))
