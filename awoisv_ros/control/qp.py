@@ -375,8 +375,8 @@ class MpcQp:
         np.subtract(prev_rate, rate_bound_first, out=b_src[p_rlo])
         np.add(prev_rate, rate_bound_first, out=b_src[p_rhi])
         b_src[p_k] = k
-        np.take(b_src, self._lo_map, out=self.l, mode="clip")   # clip: unbuffered (valid maps)
-        np.take(b_src, self._hi_map, out=self.u, mode="clip")
+        b_src.take(self._lo_map, out=self.l, mode="clip")   # clip: unbuffered (valid maps)
+        b_src.take(self._hi_map, out=self.u, mode="clip")
         self.backend.update(self.q, self.l, self.u, vals)
 
     def solve(self) -> QpSolution:
