@@ -135,3 +135,23 @@ def test_zoh_batches_step_lengths(frenet_model):
     # two steps of 0.02 s compose exactly like one of 0.04 s
     ad2, _, _ = zoh(a[0], b[0], np.zeros(5), [0.04])
     np.testing.assert_allclose(ad[0] @ ad[0], ad2[0], atol=1e-12)
+
+
+def test_the_per_step_linearisation_gives_the_affine_term_and_the_wheel_angle_jacobian(frenet_model, vehicle):
+    """linearize_affine: A, B as linearize_point, c = f0 - A x - B u, and d(delta)/du as
+    kinematics.wheel_angle_jacobian for LoSM inputs (both in the projected input set)."""
+    from awoisv_ros.control.ltvmpc import project_input
+    rng = np.random.default_rng(11)
+    h = vehicle.half_track + 0.3
+    for speed in (0.2, 1.0, 5.0, -2.0):
+        for _ in range(20):
+            x = np.array([0.0, *rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.4, 0.4), rng.uniform(-0.1, 0.1)])
+            u = project_input(rng.uniform(-0.5, 0.5, 2), 1.2, h)
+            kappa = rng.uniform(-0.04, 0.04)
+            a, b, c, c_delta = frenet_model.linearize_affine(x, u, kappa, speed)
+            f0, a_ref, b_ref = frenet_model.linearize_point(x, u, kappa, speed)
+            np.testing.assert_array_equal(a, a_ref)
+            np.testing.assert_array_equal(b, b_ref)
+            np.testing.assert_allclose(c, f0 - a_ref @ x - b_ref @ u, rtol=1e-12, atol=1e-12)
+            jac = kinematics.wheel_angle_jacobian(u[0], u[1], vehicle.wheel_positions)
+            np.testing.assert_allclose(c_delta, jac, rtol=1e-12, atol=1e-14)

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import kinematics
 from .layout import NU, NX
 from .ltvmpc import LtvMpc
 
@@ -30,7 +31,8 @@ MIN_MODEL_SPEED = 0.5  # m/s, the model divides by v
 
 
 class SingleTrackModel:
-    """Linear single-track model with the FrenetModel `linearize` / `linearize_point` interface."""
+    """Linear single-track model with the FrenetModel `linearize` / `linearize_point` /
+    `linearize_affine` interface."""
 
     def __init__(self, vehicle: VehicleParams) -> None:
         self.vehicle = vehicle
@@ -71,6 +73,15 @@ class SingleTrackModel:
         """(f0 (NX,), A, B) at one point: `linearize` for a single curvature."""
         a, b, _ = self.matrices(v)
         return self.f(x0, u0, kappa, v), a, b
+
+    def linearize_affine(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
+                         v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A, B, c = f0 - A x0 - B u0, d(delta)/du of the vehicle's wheels at u0): FrenetModel's
+        per-step call; the wheel angles are the real vehicle's (kinematics)."""
+        x0, u0 = np.asarray(x0, dtype=float), np.asarray(u0, dtype=float)
+        f0, a, b = self.linearize_point(x0, u0, kappa, v)
+        c_delta = kinematics.wheel_angle_jacobian_unchecked(u0[0], u0[1], self.vehicle.wheel_positions)
+        return a, b, f0 - a @ x0 - b @ u0, c_delta
 
 
 class ConventionalMpc(LtvMpc):

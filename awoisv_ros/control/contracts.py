@@ -51,6 +51,11 @@ class PredictionModel(Protocol):
                         v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(f0 (NX,), A (NX, NX), B (NX, NU)) at one point."""
 
+    def linearize_affine(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
+                         v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(A (NX, NX), B (NX, NU), c = f0 - A x0 - B u0 (NX,), d(delta)/du at u0 (n_wheels, NU))
+        at one point: the LTV controllers' per-step call (the last for the steering-rate rows)."""
+
 
 @runtime_checkable
 class QpBackend(Protocol):

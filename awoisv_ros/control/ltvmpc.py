@@ -1,10 +1,11 @@
 """LTV-MPC on OSQP: linearise the Frenet model at the current point, exact ZOH, one QP per step.
 
 The same class runs the nominal LTVMPC; awoisv_ros.control.tube_mpc adds the tube feedback.
-Per step: validate -> linearise (casadi, one point) -> ZOH (scipy expm; curvature of each stage
-enters the affine term) -> update the persistent OSQP problem -> solve -> project the input into
-the exact LoSM set -> wheel angles. A failed solve reuses the previous plan shifted in time for up
-to `max_fallback_steps` steps, then asks for a safe stop.
+Per step: validate -> linearise (casadi, one point: A, B, the affine term and the wheel angles'
+Jacobian) -> ZOH (scipy expm; curvature of each stage enters the affine term) -> update the
+persistent OSQP problem -> solve -> project the input into the exact LoSM set -> wheel angles.
+A failed solve reuses the previous plan shifted in time for up to `max_fallback_steps` steps,
+then asks for a safe stop.
 """
 from __future__ import annotations
 
@@ -111,7 +112,7 @@ class FallbackPlan:
 
 class LtvMpc:
     """Nominal LTVMPC (paper Sec. 4.2) with the Frenet model of SPEC.md. `model`: FrenetModel
-    by default (one per controller); another model must provide f and linearize_point."""
+    by default (one per controller); another model must provide f and linearize_affine."""
 
     name = "ltvmpc"
 
@@ -195,8 +196,7 @@ class LtvMpc:
         x_init = x_init.copy()
         x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
         u_lin = self._project(self._previous_input())
-        f0, a, b = self.model.linearize_point(x_init, u_lin, float(kappa[0]), v)
-        c = f0 - a @ x_init - b @ u_lin
+        a, b, c, c_delta = self.model.linearize_affine(x_init, u_lin, float(kappa[0]), v)
         ad, bd, cd = zoh(a, b, c, self._zoh_steps)
         c_stages, x_ref, u_ref = self._c_stages, self._x_ref, self._u_ref   # written in full below
         c_stages[:] = cd[0]
@@ -211,7 +211,6 @@ class LtvMpc:
         losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
         tight = self._tightening(losm_b)
         u_lo, u_hi = self._input_box(cfg.input_limit - tight["u"])
-        c_delta = kinematics.wheel_angle_jacobian_unchecked(u_lin[0], u_lin[1], self._wheel_pos)
         self.qp.update(x_init=x_init, ad=ad[0], bd=bd[0], c=c_stages, x_ref=x_ref, u_ref=u_ref,
                        u_lo=u_lo, u_hi=u_hi, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
                        r_max=max(cfg.r_max - tight["r"], 0.0),
@@ -246,8 +245,8 @@ class LtvMpc:
         it: per control period, the model linearised at the current (x, u) and ZOH-discretised."""
         step = [self.cfg.control_period]
         for u in self.dead_time.window_inputs(self.u_applied):
-            f0, a, b = self.model.linearize_point(x, u, kappa0, v)
-            ad, bd, cd = zoh(a, b, f0 - a @ x - b @ u, step)
+            a, b, c, _ = self.model.linearize_affine(x, u, kappa0, v)
+            ad, bd, cd = zoh(a, b, c, step)
             x = ad[0] @ x + bd[0] @ u + cd[0]
         return x
 

@@ -13,7 +13,9 @@ the horizon, and the low-speed hand-over weight w = dynamics.handover_weight(v):
 with delta = wheel angles of (theta_R, beta_R), Fx neglected, the Fiala tire at static loads.
 Built symbolically with casadi once; `linearize` returns exact (automatic) Jacobians and
 `linearize_point` the same for one point through casadi's preallocated evaluation buffer (no
-argument conversion per call: about 7 us instead of 150 us here, the controller's per-step call).
+argument conversion per call: about 7 us instead of 150 us here); `linearize_affine`, the
+controller's per-step call, reads the affine term and the wheel-angle Jacobian of the same
+evaluation.
 """
 from __future__ import annotations
 
@@ -36,6 +38,14 @@ def _fiala(alpha: ca.SX, fz: float, c: float, mu: float) -> ca.SX:
     return ca.if_else(ca.fabs(t) >= 3 * fymax / c, -fymax * ca.sign(alpha), brush)
 
 
+def wheel_angle_exprs(vehicle: VehicleParams, u: ca.SX) -> list[ca.SX]:
+    """casadi expressions of the wheel angles delta_i (rad) of u = (theta_R, beta_R), as
+    kinematics.wheel_angles away from 90 deg (the LoSM inputs the model is used with)."""
+    theta_r, beta_r = u[0], u[1]
+    st, ct, sb, cb = ca.sin(theta_r), ca.cos(theta_r), ca.sin(beta_r), ca.cos(beta_r)
+    return [ca.atan((float(xi) * st + sb * ct) / (cb * ct - float(yi) * st)) for xi, yi in vehicle.wheel_positions]
+
+
 def frenet_rhs_expr(vehicle: VehicleParams, x: ca.SX, u: ca.SX, p: ca.SX) -> ca.SX:
     """casadi expression of the Frenet model right-hand side."""
     _, d, e_psi, beta, r = (x[i] for i in range(NX))
@@ -45,13 +55,11 @@ def frenet_rhs_expr(vehicle: VehicleParams, x: ca.SX, u: ca.SX, p: ca.SX) -> ca.
     fz = vehicle.static_wheel_loads
     v_safe = ca.if_else(v >= 0, 1, -1) * ca.fmax(ca.fabs(v), dynamics.HANDOVER_SPEED[0])
     vx, vy = v_safe * ca.cos(beta), v_safe * ca.sin(beta)
-    st, ct, sb, cb = ca.sin(theta_r), ca.cos(theta_r), ca.sin(beta_r), ca.cos(beta_r)
     fy_body_x = 0
     fy_body_y = 0
     moment = 0
-    for i in range(vehicle.n_wheels):
+    for i, delta in enumerate(wheel_angle_exprs(vehicle, u)):
         xi, yi = float(pos[i, 0]), float(pos[i, 1])
-        delta = ca.atan((xi * st + sb * ct) / (cb * ct - yi * st))
         cd, sd = ca.cos(delta), ca.sin(delta)
         v_wx, v_wy = vx - r * yi, vy + r * xi
         v_lon = v_wx * cd + v_wy * sd
@@ -83,15 +91,20 @@ class FrenetModel:
         self.jacobian = ca.Function("frenet_jac", [x, u, p],
                                     [f, ca.jacobian(f, x), ca.jacobian(f, u)])
         self._jac_maps: dict[int, ca.Function] = {}
+        # one point: f, A, B, the affine term c = f - A x - B u and the wheel angles' Jacobian
+        a_x, b_u = ca.jacobian(f, x), ca.jacobian(f, u)
+        c_aff = f - ca.mtimes(a_x, x) - ca.mtimes(b_u, u)
+        c_delta = ca.jacobian(ca.vertcat(*wheel_angle_exprs(vehicle, u)), u)
         self._jac_dense = ca.Function("frenet_jac_dense", [x, u, p],
-                                      [f, ca.densify(ca.jacobian(f, x)), ca.densify(ca.jacobian(f, u))])
+                                      [f, ca.densify(a_x), ca.densify(b_u), ca.densify(c_aff), ca.densify(c_delta)])
         self._bind_point_buffer()
 
     def _bind_point_buffer(self) -> None:
         """casadi evaluation buffers of f and linearize_point: inputs are copied into, and results
         read from, these arrays (the buffers keep views of them). One per model: not re-entrant."""
         self._point_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
-        self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU))
+        self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU), np.zeros(NX),
+                           np.zeros(self.vehicle.n_wheels * NU))
         self._point_buffer, self._point_eval = self._jac_dense.buffer()
         for i, array in enumerate(self._point_in):
             self._point_buffer.set_arg(i, memoryview(array))
@@ -136,8 +149,24 @@ class FrenetModel:
         self._write_inputs(self._point_in, x0, u0, kappa, v)
         try:
             self._point_eval()
-            f0, a, b = self._point_out
+            f0, a, b = self._point_out[:3]
             return f0.copy(), a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy()
+        finally:
+            self._busy = False
+
+    def linearize_affine(self, x0: ArrayLike, u0: ArrayLike, kappa: float,
+                         v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The controller's per-step linearisation at one point, as new arrays: A (NX, NX),
+        B (NX, NU), the affine term c = f0 - A x0 - B u0 (NX,) of dx/dt ~ A x + B u + c, and the
+        wheel angles' Jacobian d(delta)/d(theta_R, beta_R) at u0 (n_wheels, NU) of the steering-rate
+        rows, all from the same casadi evaluation (kinematics.wheel_angle_jacobian's values for
+        LoSM inputs, test_prediction_model)."""
+        self._write_inputs(self._point_in, x0, u0, kappa, v)
+        try:
+            self._point_eval()
+            _, a, b, c, c_delta = self._point_out
+            return (a.reshape(NX, NX, order="F").copy(), b.reshape(NX, NU, order="F").copy(), c.copy(),
+                    c_delta.reshape(-1, NU, order="F").copy())
         finally:
             self._busy = False
 
