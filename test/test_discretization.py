@@ -17,7 +17,18 @@ def _augmented(a, b, c):
 
 
 def test_the_compiled_core_is_in_use_with_this_scipy():
-    assert discretization.pick_pade_structure is not None, "scipy.linalg._matfuncs_expm moved: zoh falls back"
+    assert discretization.USE_CORE, "scipy's expm core missing or changed: zoh falls back to scipy.linalg.expm"
+
+
+def test_a_core_with_another_signature_is_not_used(monkeypatch):
+    """Older scipy releases take pade_UV_calc(Am, n, m) and return nothing: the import-time check
+    must then choose the public function instead of failing or returning wrong matrices."""
+    def old_signature(am, n, m):
+        return None
+    monkeypatch.setattr(discretization, "pade_UV_calc", old_signature)
+    assert not discretization.core_matches_public()
+    monkeypatch.setattr(discretization, "pade_UV_calc", lambda am, m: 0)   # accepted, computes nothing
+    assert not discretization.core_matches_public()
 
 
 @pytest.mark.parametrize("scale", [1e-3, 1.0, 30.0, 300.0])   # 1/s: no squaring up to several squarings
@@ -55,6 +66,8 @@ def test_without_the_compiled_core_the_public_function_is_used(monkeypatch):
     rng = np.random.default_rng(5)
     m = _augmented(rng.standard_normal((5, 5)), rng.standard_normal((5, 2)), rng.standard_normal(5))
     monkeypatch.setattr(discretization, "pick_pade_structure", None)
+    assert not discretization.core_matches_public()
+    monkeypatch.setattr(discretization, "USE_CORE", False)
     np.testing.assert_array_equal(expm_steps(m, STEPS), expm(STEPS[:, None, None] * m[None]))
 
 

@@ -10,8 +10,10 @@ T_mpc = 0.25 s).
 non-triangular matrix of every control step: scipy's public wrapper spends more on argument and
 bandwidth checks (its array-API batch wrapper) than on the exponential once other work has swept
 the caches between steps (benchmarks.cold_cache). The result is scipy.linalg.expm's bit for bit
-(test/test_discretization.py); triangular matrices, for which scipy takes another branch, and a
-scipy without that module go through scipy.linalg.expm.
+(test/test_discretization.py); triangular matrices, for which scipy takes another branch, go
+through scipy.linalg.expm, and so does everything when the core is missing or, checked once at
+import on two probe matrices, does not reproduce scipy.linalg.expm as called here (its private
+signature has changed between scipy releases).
 """
 from __future__ import annotations
 
@@ -54,11 +56,26 @@ def _triangular(m: np.ndarray) -> bool:
     return not flat.take(below).any() or not flat.take(above).any()
 
 
+def core_matches_public() -> bool:
+    """True when scipy's expm core, called as _expm_general calls it, gives scipy.linalg.expm's
+    result bit for bit on two general probe matrices (one without, one with squarings)."""
+    if pick_pade_structure is None:
+        return False
+    probe = np.sin(np.arange(64.0)).reshape(8, 8)   # dense, not triangular
+    try:
+        return all(np.array_equal(_expm_general(probe, dt, np.empty((5, 8, 8))), expm(dt * probe))
+                   for dt in (0.01, 10.0))
+    except (TypeError, ValueError, RuntimeError, MemoryError):   # another private signature
+        return False
+
+
+USE_CORE = core_matches_public()
+
+
 def expm_steps(m: np.ndarray, dts: np.ndarray) -> np.ndarray:
     """expm(dt m) for every dt in `dts` (s), shape (k, n, n): scipy.linalg.expm's values."""
     n = m.shape[0]
-    triangular = _triangular(m)
-    if pick_pade_structure is None or triangular:
+    if not USE_CORE or _triangular(m):
         return expm(dts[:, None, None] * m[None])
     work = np.empty((5, n, n))
     out = np.empty((dts.size, n, n))
