@@ -54,6 +54,23 @@ def test_the_models_linearisations_give_scipy_expm_bit_for_bit(frenet_model):
             np.testing.assert_array_equal(cd, phi[:, :5, -1])
 
 
+def test_a_triangle_that_underflows_when_scaled_takes_scipys_triangular_branch():
+    """scipy classifies dt m, not m: a lone subnormal entry below the diagonal vanishes at dt < 1."""
+    rng = np.random.default_rng(6)
+    for _ in range(20):
+        m = np.triu(rng.standard_normal((8, 8)))
+        m[5, 2] = 5e-324
+        np.testing.assert_array_equal(expm_steps(m, STEPS), expm(STEPS[:, None, None] * m[None]))
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.complex128])
+def test_other_dtypes_give_scipys_values(dtype):
+    rng = np.random.default_rng(8)
+    m = rng.standard_normal((6, 6)) + (1j * rng.standard_normal((6, 6)) if dtype is np.complex128 else 0)
+    m = m.astype(dtype)
+    np.testing.assert_array_equal(expm_steps(m, STEPS), expm(STEPS[:, None, None] * m[None]))
+
+
 @pytest.mark.parametrize("kind", ["upper", "lower", "diagonal", "zero"])
 def test_triangular_matrices_take_scipys_own_branch(kind):
     rng = np.random.default_rng(4)

@@ -55,7 +55,8 @@ def test_model_buffers_refuse_a_reentrant_call(vehicle):
     np.testing.assert_array_equal(model.f(X, U, 0.01, 5.0), expected)   # and the guard released
 
 
-def test_model_buffers_refuse_a_second_thread_while_one_evaluates(vehicle):
+@pytest.mark.parametrize("method", ["linearize_point", "linearize_affine"])
+def test_model_buffers_refuse_a_second_thread_while_one_evaluates(vehicle, method):
     model = FrenetModel(vehicle)
     inner, inside, release = model._point_eval, threading.Event(), threading.Event()
 
@@ -65,7 +66,7 @@ def test_model_buffers_refuse_a_second_thread_while_one_evaluates(vehicle):
         inner()
 
     model._point_eval = slow
-    worker = threading.Thread(target=model.linearize_point, args=(X, U, 0.01, 5.0))
+    worker = threading.Thread(target=getattr(model, method), args=(X, U, 0.01, 5.0))
     worker.start()
     assert inside.wait(60)
     with pytest.raises(RuntimeError, match="in use"):
@@ -74,3 +75,4 @@ def test_model_buffers_refuse_a_second_thread_while_one_evaluates(vehicle):
     worker.join(60)
     model._point_eval = inner
     assert model.linearize_point(X, U, 0.01, 5.0)[0].shape == (5,)
+    assert model.linearize_affine(X, U, 0.01, 5.0)[3].shape == (vehicle.n_wheels, 2)   # guard released

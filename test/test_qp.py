@@ -163,9 +163,9 @@ def _reference_update(qp, *, x_init, ad, bd, c, x_ref, u_ref, u_lo, u_hi, beta_b
 
 
 def test_gathered_update_writes_what_the_row_by_row_writes_would(vehicle):
-    """update() fills A values, q, l and u by gathers through index maps: on random numbers it
-    must give the row-group-by-row-group writes bit for bit (every entry: the ones it does not
-    write per step keep their 0 / +-INF)."""
+    """update() fills A values, l and u by gathers through index maps (q by two products): on
+    random numbers it must give the row-group-by-row-group writes bit for bit (every entry: the
+    ones it does not write per step keep their 0 / +-INF)."""
     ctrl = LtvMpc(vehicle)
     qp, n, nw = ctrl.qp, ctrl.n, vehicle.n_wheels
     rng = np.random.default_rng(7)

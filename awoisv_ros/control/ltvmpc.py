@@ -112,7 +112,7 @@ class FallbackPlan:
 
 class LtvMpc:
     """Nominal LTVMPC (paper Sec. 4.2) with the Frenet model of SPEC.md. `model`: FrenetModel
-    by default (one per controller); another model must provide f and linearize_affine."""
+    by default (one per controller); another model must provide linearize_affine."""
 
     name = "ltvmpc"
 

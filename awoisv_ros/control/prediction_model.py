@@ -88,11 +88,10 @@ class FrenetModel:
         p = ca.SX.sym("p", NP)
         f = frenet_rhs_expr(vehicle, x, u, p)
         self.rhs = ca.Function("frenet_rhs", [x, u, p], [f])
-        self.jacobian = ca.Function("frenet_jac", [x, u, p],
-                                    [f, ca.jacobian(f, x), ca.jacobian(f, u)])
+        a_x, b_u = ca.jacobian(f, x), ca.jacobian(f, u)
+        self.jacobian = ca.Function("frenet_jac", [x, u, p], [f, a_x, b_u])
         self._jac_maps: dict[int, ca.Function] = {}
         # one point: f, A, B, the affine term c = f - A x - B u and the wheel angles' Jacobian
-        a_x, b_u = ca.jacobian(f, x), ca.jacobian(f, u)
         c_aff = f - ca.mtimes(a_x, x) - ca.mtimes(b_u, u)
         c_delta = ca.jacobian(ca.vertcat(*wheel_angle_exprs(vehicle, u)), u)
         self._jac_dense = ca.Function("frenet_jac_dense", [x, u, p],
@@ -100,7 +99,7 @@ class FrenetModel:
         self._bind_point_buffer()
 
     def _bind_point_buffer(self) -> None:
-        """casadi evaluation buffers of f and linearize_point: inputs are copied into, and results
+        """casadi evaluation buffers of f, linearize_point and linearize_affine: inputs are copied into, and results
         read from, these arrays (the buffers keep views of them). One per model: not re-entrant."""
         self._point_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
         self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU), np.zeros(NX),

@@ -366,8 +366,8 @@ class MpcQp:
         np.multiply(self._q_input_scale, u_ref, out=self._q_inputs)
         d_f, e_f = terminal_halfwidth
         e_ref_n = float(x_ref[-1, E_PSI])
-        k = self._bound_scalars   # in _BOUND_SCALARS order (zero, +-inf stay)
-        k[3:] = (-beta_band, beta_band, -r_max, r_max, -d_f, d_f, e_ref_n - e_f, e_ref_n + e_f,
+        k = self._bound_scalars   # in _BOUND_SCALARS order (the constants zero, +-inf stay)
+        k[_K["-beta_band"]:] = (-beta_band, beta_band, -r_max, r_max, -d_f, d_f, e_ref_n - e_f, e_ref_n + e_f,
                  -losm_a, losm_a, -losm_a_first, losm_a_first, -rate_bound, rate_bound)
         prev_rate = c_delta @ u_prev
         b_src, (p_x, p_c, p_ulo, p_uhi, p_rlo, p_rhi, p_k) = self._b_src, self._b_parts
