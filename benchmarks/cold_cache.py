@@ -7,8 +7,8 @@ back to back (warm), per call.
 Pieces: numpy.linalg.inv and the LAPACK inverse the error filter uses (error_filter.lapack_inverse)
 on the filter's 5 x 5 innovation covariance, one filter update, the ZOH matrix exponentials of one
 step (discretization.zoh, which calls scipy's compiled expm core) and the same exponentials through
-the public scipy.linalg.expm, and the whole FT-LTVMPC step. Prints the median per call (us) cold and warm; writes
-cold_cache.json into DIR when given. A figure for docs/results.md, not a target.
+the public scipy.linalg.expm, and the whole FT-LTVMPC step. Prints the median per call (us) cold
+and warm; writes cold_cache.json into DIR when given. A figure for docs/results.md, not a target.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def _pieces(vehicle, mpc, pairs):
     from scipy.linalg import expm
 
     from awoisv_ros.control import make_controller
-    from awoisv_ros.control.discretization import zoh
+    from awoisv_ros.control.discretization import augmented, zoh
     from awoisv_ros.control.error_filter import FilteredError, lapack_inverse
 
     ft = make_controller("ft-ltvmpc", vehicle, mpc)
@@ -41,12 +41,9 @@ def _pieces(vehicle, mpc, pairs):
     a_e, drive = 0.95 * np.eye(5), np.zeros(5)
     x = np.array([0.0, 0.05, 0.02, 0.01, 0.05])
     u = np.array([0.02, 0.01])
-    f0, a, b = ft.model.linearize_point(x, u, 0.02, 5.0)
-    c = f0 - a @ x - b @ u
+    a, b, c, _ = ft.model.linearize_affine(x, u, 0.02, 5.0)
     steps = [mpc.mpc_period, mpc.control_period]
-    m = np.zeros((8, 8))
-    m[:5, :5], m[:5, 5:7], m[:5, 7] = a, b, c
-    batch = np.array(steps)[:, None, None] * m[None]
+    batch = np.array(steps)[:, None, None] * augmented(a, b, c)[None]
     return {
         "numpy.linalg.inv (5x5)": lambda i: np.linalg.inv(s),
         "lapack_inverse (5x5)": lambda i: lapack_inverse(s),

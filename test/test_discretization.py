@@ -4,16 +4,9 @@ import pytest
 from scipy.linalg import expm
 
 from awoisv_ros.control import discretization
-from awoisv_ros.control.discretization import expm_steps, zoh
+from awoisv_ros.control.discretization import augmented, expm_steps, zoh
 
 STEPS = np.array([0.25, 0.02])   # s: T_mpc and the control period
-
-
-def _augmented(a, b, c):
-    nx, nu = b.shape
-    m = np.zeros((nx + nu + 1, nx + nu + 1))
-    m[:nx, :nx], m[:nx, nx:nx + nu], m[:nx, -1] = a, b, c
-    return m
 
 
 def test_the_compiled_core_is_in_use_with_this_scipy():
@@ -35,7 +28,7 @@ def test_a_core_with_another_signature_is_not_used(monkeypatch):
 def test_general_matrices_give_scipy_expm_bit_for_bit(scale):
     rng = np.random.default_rng(int(scale * 1000))
     for _ in range(20):
-        m = _augmented(scale * rng.standard_normal((5, 5)), rng.standard_normal((5, 2)), rng.standard_normal(5))
+        m = augmented(scale * rng.standard_normal((5, 5)), rng.standard_normal((5, 2)), rng.standard_normal(5))
         np.testing.assert_array_equal(expm_steps(m, STEPS), expm(STEPS[:, None, None] * m[None]))
 
 
@@ -48,7 +41,7 @@ def test_the_models_linearisations_give_scipy_expm_bit_for_bit(frenet_model):
             f0, a, b = frenet_model.linearize_point(x, u, rng.uniform(-0.04, 0.04), speed)
             c = f0 - a @ x - b @ u
             ad, bd, cd = zoh(a, b, c, STEPS)
-            phi = expm(STEPS[:, None, None] * _augmented(a, b, c)[None])
+            phi = expm(STEPS[:, None, None] * augmented(a, b, c)[None])
             np.testing.assert_array_equal(ad, phi[:, :5, :5])
             np.testing.assert_array_equal(bd, phi[:, :5, 5:7])
             np.testing.assert_array_equal(cd, phi[:, :5, -1])
@@ -81,7 +74,7 @@ def test_triangular_matrices_take_scipys_own_branch(kind):
 
 def test_without_the_compiled_core_the_public_function_is_used(monkeypatch):
     rng = np.random.default_rng(5)
-    m = _augmented(rng.standard_normal((5, 5)), rng.standard_normal((5, 2)), rng.standard_normal(5))
+    m = augmented(rng.standard_normal((5, 5)), rng.standard_normal((5, 2)), rng.standard_normal(5))
     monkeypatch.setattr(discretization, "pick_pade_structure", None)
     assert not discretization.core_matches_public()
     monkeypatch.setattr(discretization, "USE_CORE", False)

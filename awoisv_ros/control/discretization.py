@@ -98,13 +98,19 @@ def expm_steps(m: np.ndarray, dts: np.ndarray) -> np.ndarray:
     return out
 
 
-def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(Ad, Bd, cd) for each step length in `dts` (s): shapes (k, nx, nx), (k, nx, nu), (k, nx)."""
+def augmented(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """[[A, B, c], [0, 0, 0]] (nx + nu + 1 square), the matrix whose exponential is the ZOH."""
     nx, nu = b.shape
-    dts = np.atleast_1d(np.asarray(dts, dtype=float))
     m = np.zeros((nx + nu + 1, nx + nu + 1))
     m[:nx, :nx] = a
     m[:nx, nx:nx + nu] = b
     m[:nx, -1] = c
-    phi = expm_steps(m, dts)
+    return m
+
+
+def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Ad, Bd, cd) for each step length in `dts` (s): shapes (k, nx, nx), (k, nx, nu), (k, nx)."""
+    nx, nu = b.shape
+    dts = np.atleast_1d(np.asarray(dts, dtype=float))
+    phi = expm_steps(augmented(a, b, c), dts)
     return phi[:, :nx, :nx], phi[:, :nx, nx:nx + nu], phi[:, :nx, -1]

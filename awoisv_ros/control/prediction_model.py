@@ -99,8 +99,9 @@ class FrenetModel:
         self._bind_point_buffer()
 
     def _bind_point_buffer(self) -> None:
-        """casadi evaluation buffers of f, linearize_point and linearize_affine: inputs are copied into, and results
-        read from, these arrays (the buffers keep views of them). One per model: not re-entrant."""
+        """casadi evaluation buffers of f, linearize_point and linearize_affine: inputs are copied
+        into, and results read from, these arrays (the buffers keep views of them). One per model:
+        not re-entrant."""
         self._point_in = (np.zeros(NX), np.zeros(NU), np.zeros(NP))
         self._point_out = (np.zeros(NX), np.zeros(NX * NX), np.zeros(NX * NU), np.zeros(NX),
                            np.zeros(self.vehicle.n_wheels * NU))

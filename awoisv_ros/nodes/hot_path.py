@@ -14,8 +14,8 @@
    (intra_process.batch) and the start-up objects are frozen once (`freeze_startup_objects`,
    called by runtime.spin when the nodes are ready), so collections in the loop are short.
 4. The casadi evaluation buffers of control.prediction_model.FrenetModel (f, linearize_point and
-   linearize_affine write into preallocated arrays). Contract: one thread per model; guard: a call from a second
-   thread raises RuntimeError instead of corrupting the other thread's numbers.
+   linearize_affine write into preallocated arrays). Contract: one thread per model; guard: a call
+   from a second thread raises RuntimeError instead of corrupting the other thread's numbers.
 """
 from __future__ import annotations
 
