@@ -36,7 +36,7 @@ import awoisv_ros  # noqa: F401  (first: single-threaded BLAS before numpy loads
 # isort: split
 import numpy as np
 
-from awoisv_ros.closed_loop.bench import python_speed_ms, python_speed_text
+from awoisv_ros.closed_loop.bench import libraries_text, machine_info, python_speed_ms, python_speed_text
 
 RESULT_FILE = "closed_loop_speed.json"
 TARGETS = {"realtime_factor": 25.0, "cli_start_s": 1.0}
@@ -226,6 +226,8 @@ def report_lines(report: dict) -> list[str]:
     lines = [f"closed-loop speed benchmark, {report['started']} (load average at start "
              f"{report['load_average_start']}, at end {report['load_average_end']}, {os.cpu_count()} CPUs; "
              f"{python_speed_text(report['python_speed_ms'])})"]
+    if "machine" in report:
+        lines.append(f"  Python {report['machine']['python']}; {libraries_text(report['machine'])}")
     if "plant" in report:
         lines += _plant_lines(report)
     if "closed_loop" in report:
@@ -309,7 +311,7 @@ def main(argv=None) -> int:
     quick = args.quick
     report = {"started": time.strftime("%Y-%m-%d %H:%M:%S %Z"), "quick": quick,
               "load_average_start": [round(x, 2) for x in os.getloadavg()],
-              "python_speed_ms": [round(python_speed_ms(), 2)]}
+              "python_speed_ms": [round(python_speed_ms(), 2)], "machine": machine_info()}
     sections = set(args.sections)
     if "plant" in sections:
         report["plant"] = plant_timing(200 if quick else 2000)

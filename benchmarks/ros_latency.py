@@ -46,7 +46,7 @@ import numpy as np
 import yaml
 
 from awoisv_ros.bag.reader import read_run
-from awoisv_ros.closed_loop.bench import python_speed_ms, python_speed_text
+from awoisv_ros.closed_loop.bench import libraries_text, machine_info, python_speed_ms, python_speed_text
 from awoisv_ros.hil import isolation
 from awoisv_ros.hil.runner import PLANT_RT_PRIORITY, TRACKER_RT_PRIORITY, HilOptions, run_hil
 
@@ -271,8 +271,9 @@ def main(argv=None) -> int:
                             two_hosts=two))
     for r in runs:
         r["targets"] = target_checks(r)
-    report = {"targets": TARGETS, "runs": runs}
+    report = {"targets": TARGETS, "machine": machine_info(), "runs": runs}
     out.write_text(json.dumps(report, indent=2))
+    print(f"Python {report['machine']['python']}; {libraries_text(report['machine'])}")
     for r in runs:
         lat, ros, rin = r["latency"], r["latency_minus_controller_step"], r["latency_from_odometry_in"]
         print(f"{r['layout']}: latency median {lat.get('median_ms', float('nan')):.2f} ms, p99 "

@@ -20,11 +20,15 @@ def test_quick_run_reports_every_figure(tmp_path, capsys):
     assert closed["reference"]["metric_difference"]["largest_relative"] < 1e-6
     assert report["cli"]["awoisv-sim"]["import_s"] > 0.0
     assert len(report["python_speed_ms"]) == 2 and min(report["python_speed_ms"]) > 0.0
+    from importlib import metadata
+    assert report["machine"]["libraries"]["numpy"] == metadata.version("numpy")   # figures comparable by version
+    assert report["machine"]["libraries"]["osqp"] == metadata.version("osqp")
     ctrl = report["controllers"]
     assert set(ctrl["controllers"]) == {"ltvmpc", "ft-ltvmpc", "nmpc"}
     assert ctrl["controllers"]["ft-ltvmpc"]["samples"] == 60
     assert set(ctrl["targets"]) == {"step_time_median_ms", "step_time_p99_ms", "speedup_vs_nmpc"}
     printed = capsys.readouterr().out
-    for text in ("python speed sum(range(10**6))", "reference (Python)", "real-time factor (wall)", "target >= 25x",
+    for text in ("python speed sum(range(10**6))", f"numpy {metadata.version('numpy')}",
+                 "reference (Python)", "real-time factor (wall)", "target >= 25x",
                  "--help", "speedup_vs_nmpc >= 25"):
         assert text in printed, text

@@ -35,7 +35,7 @@ DEFAULT_WARMUP = 20
 TARGET_CONTROLLER = "ft-ltvmpc"
 TARGETS = {"step_time_median_ms": 0.5, "step_time_p99_ms": 1.0, "speedup_vs_nmpc": 25.0}  # issue 12
 DEFAULT_REPEATS = 3
-_LIBRARIES = ("numpy", "scipy", "osqp", "casadi")
+_LIBRARIES = ("numpy", "scipy", "osqp", "casadi", "numba", "ros-jazzy-rclpy")
 
 
 def machine_info() -> dict:
@@ -51,6 +51,11 @@ def machine_info() -> dict:
     return {"cpu_count": os.cpu_count(), "python": platform.python_version(),
             "implementation": platform.python_implementation(), "platform": platform.platform(),
             "libraries": versions, "load_average": [round(x, 2) for x in os.getloadavg()]}
+
+
+def libraries_text(machine: dict) -> str:
+    """The library versions of machine_info(), as printed beside timing figures."""
+    return ", ".join(f"{lib} {ver or 'not installed'}" for lib, ver in machine["libraries"].items())
 
 
 def python_speed_text(speed_ms) -> str:
