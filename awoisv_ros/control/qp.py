@@ -368,7 +368,7 @@ class MpcQp:
         e_ref_n = float(x_ref[-1, E_PSI])
         k = self._bound_scalars   # in _BOUND_SCALARS order (the constants zero, +-inf stay)
         k[_K["-beta_band"]:] = (-beta_band, beta_band, -r_max, r_max, -d_f, d_f, e_ref_n - e_f, e_ref_n + e_f,
-                 -losm_a, losm_a, -losm_a_first, losm_a_first, -rate_bound, rate_bound)
+                                -losm_a, losm_a, -losm_a_first, losm_a_first, -rate_bound, rate_bound)
         prev_rate = c_delta @ u_prev
         b_src, (p_x, p_c, p_ulo, p_uhi, p_rlo, p_rhi, p_k) = self._b_src, self._b_parts
         b_src[p_x], b_src[p_c], b_src[p_ulo], b_src[p_uhi] = x_init, c.ravel(), u_lo, u_hi
