@@ -185,6 +185,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     run = read_run(result.bag)
     status = run.get("/awoisv/mpc_status")
     step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
+    prepared = status["prepared"] > 0 if status else np.zeros(0, dtype=bool)   # (a float column)
     odom = run.get("/odom")
     odom_stamps = set(odom.stamp_ns.tolist() if odom else []) | set(received)
     period_ms = 20.0
@@ -202,6 +203,8 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6
                                             for s in cycles if s in received]),
         "controller_step": _stats([step_ms[s] for s in stepped]),
+        "controller_prepare": _stats(status["prepare_time_s"][prepared] * 1e3 if status else []),
+        "prepared_steps": int(prepared.sum()), "controller_steps": int(prepared.size),
         "stages": hops(cycles, node_received, latency),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),
         "cycles_later_than_period": len(late), "odometry_samples": len(odom_stamps),
@@ -286,10 +289,13 @@ def main(argv=None) -> int:
               f"{r['missed_periods']} {r['missed_periods_by_cause']}, overruns {r['plant_overruns']} of "
               f"{r['plant_ticks']}; nice {r['niceness']}; "
               f"load {r['load_average_1min']}; {python_speed_text(r['python_speed_ms'])}")
-        step = r["controller_step"]
+        step, prep = r["controller_step"], r["controller_prepare"]
         print("  stages, median / p99 ms: " + "; ".join(
             f"{name} {st['median_ms']:.2f} / {st['p99_ms']:.2f}" for name, st in r["stages"].items() if st)
-            + (f" (controller step {step['median_ms']:.2f} / {step['p99_ms']:.2f})" if step else ""))
+            + (f" (controller step {step['median_ms']:.2f} / {step['p99_ms']:.2f}" if step else "")
+            + (f"; its preparation after the previous command {prep['median_ms']:.2f} / {prep['p99_ms']:.2f}, "
+               f"used in {r['prepared_steps']} of {r['controller_steps']} steps" if prep else "")
+            + (")" if step else ""))
         for c in r["targets"]:
             value = "n/a" if c["value"] is None else f"{c['value']:.2f}".rstrip("0").rstrip(".")
             print(f"  target: {c['figure']} <= {c['target']:g}: {value} ({'met' if c['met'] else 'NOT met'})")

@@ -30,6 +30,8 @@ mpc_solver:
     osqp_scaling: 0                # OSQP's Ruiz equilibration iterations, rerun on every matrix update (0 = off: 12 % of an FT-LTVMPC step, same closed loop, docs/campaigns/osqp_scaling.yaml; OSQP's own default 10)
     accept_residual: 0.01          # accept an iteration-/time-capped OSQP iterate with primal and dual residuals below this
     osqp_time_limit: 0.0           # s, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap bounds the time)
+    linearization_point: auto      # auto: predicted for T-/FT-LTVMPC, measured for LTVMPC and C-MPC | predicted: linearise at the point the previous step predicted for this one, prepared after that step's command (real-time iteration: the step then only writes vectors and solves) | measured: at this step's initial state (the paper)
+    prepare_tolerance: [0.5, 0.1, 0.1, 0.1, 0.5, 0.01]  # a prepared linearisation is used when its point is within this of the step's [d, e_psi, beta, r, v, kappa]; otherwise the step linearises at its own point
     qp_backend: osqp-direct        # osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API (reference, same solutions)
     # tube (T-LTVMPC, FT-LTVMPC)
     feedback_gain: lqr             # lqr: DARE gain at the control period (docs/control.md) | paper: -K_e of Table 3

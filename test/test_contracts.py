@@ -22,7 +22,9 @@ def test_every_controller_is_a_controller_with_its_model_and_qp(vehicle, name):
 
 def test_identity_estimator_passes_the_error_through():
     e = np.arange(5.0)
-    assert IdentityEstimator().update(e, np.eye(5)) is e
+    estimator = IdentityEstimator()
+    estimator.predict(np.eye(5), np.ones(5))
+    assert estimator.update(e, np.eye(5)) is e and estimator.correct(e) is e
 
 
 def test_the_layout_is_the_one_the_model_and_the_types_use(frenet_model):

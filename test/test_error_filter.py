@@ -27,6 +27,20 @@ def test_hysteresis_holds_small_changes_and_follows_large_ones():
     assert abs(moved[1] - first[1] - 0.2) < 1e-3 and moved[2] == first[2]
 
 
+def test_predict_then_correct_is_update():
+    """The controller predicts when a step ends and corrects with the next sample: the same numbers."""
+    rng = np.random.default_rng(7)
+    args = (np.full(5, 1e-3), np.full(5, 4e-4), np.array([0.0, 0.01, 0.003, 0.003, 0.002]))
+    whole, split = FilteredError(*args), FilteredError(*args)
+    for _ in range(50):
+        e, a_e, drive = 0.05 * rng.standard_normal(5), np.eye(5) + 0.01 * rng.standard_normal((5, 5)), \
+            1e-3 * rng.standard_normal(5)
+        expected = whole.update(e, a_e, drive)
+        split.predict(a_e, drive)
+        np.testing.assert_array_equal(split.correct(e), expected)
+    np.testing.assert_array_equal(split.kf.P, whole.kf.P)
+
+
 def test_reset_clears_state():
     f = FilteredError(np.full(5, 1e-3), np.full(5, 1e-3), np.zeros(5))
     f.update(np.ones(5), np.eye(5))

@@ -101,6 +101,8 @@ def _status(m) -> dict:
     return {"status": values.get("status", ""), "iterations": float(values.get("iterations", "nan")),
             "solve_time_s": float(values.get("solve_time_ms", "nan")) * 1e-3,
             "step_time_s": float(values.get("step_time_ms", "nan")) * 1e-3,
+            "prepare_time_s": float(values.get("prepare_time_ms", "0")) * 1e-3,
+            "prepared": values.get("prepared") == "True",
             "level": int(st.level), "message": st.message}
 
 

@@ -14,7 +14,7 @@ MPC_FILE = "mpc.yaml"  # default controller configuration, found by resources.co
 CONTROLLER_NAMES = ("ltvmpc", "t-ltvmpc", "ft-ltvmpc", "nmpc", "cmpc")
 _VECTOR_SIZES = {"q_diag": 5, "r_diag": 2, "r_feedforward_diag": 2, "pf_diag": 5, "k_e": 10, "noise_bound": 5,
                  "feedback_integral_weight": 2, "kalman_process_var": 5, "kalman_measurement_var": 5,
-                 "hysteresis": 5}
+                 "hysteresis": 5, "prepare_tolerance": 6}
 
 _WEIGHT = Limit("-", 0.0, 1e9)
 # physical ranges of the numeric fields (units as in config/mpc.yaml); vectors: per element
@@ -41,6 +41,7 @@ LIMITS = {
     "max_fallback_steps": Limit("steps", 1, 100_000),
     "delay_compensation_steps": Limit("control periods", 0, 50),
     "nominal_correction_time": Limit("s", 0.0, 1e4),
+    "prepare_tolerance": Limit("m, rad, rad, rad/s, m/s, 1/m", 0.0, 1e3),
 }
 
 # name -> (unit, description) of every MpcConfig field: the mpc_solver node's ROS declarations,
@@ -84,6 +85,13 @@ PARAM_DOCS = {
     'osqp_time_limit': ('s',
         's, OSQP wall-time cap per solve (0 = none: offline runs stay load-independent; the iteration cap '
         'bounds the time)'),
+    'linearization_point': ('-',
+        'auto: predicted for T-/FT-LTVMPC, measured for LTVMPC and C-MPC | predicted: linearise at the point the '
+        'previous step predicted for this one, prepared after that step\'s command (real-time iteration: the step '
+        'then only writes vectors and solves) | measured: at this step\'s initial state (the paper)'),
+    'prepare_tolerance': ('m, rad, rad, rad/s, m/s, 1/m',
+        'a prepared linearisation is used when its point is within this of the step\'s [d, e_psi, beta, r, v, '
+        'kappa]; otherwise the step linearises at its own point'),
     'qp_backend': ('-',
         "osqp-direct: per-step calls to OSQP's extension solver (fast path) | osqp: OSQP's public API "
         '(reference, same solutions)'),
@@ -155,6 +163,8 @@ class MpcConfig:
     osqp_scaling: int = 0
     accept_residual: float = 0.01
     osqp_time_limit: float = 0.0
+    linearization_point: str = "auto"
+    prepare_tolerance: tuple = (0.5, 0.1, 0.1, 0.1, 0.5, 0.01)
     qp_backend: str = "osqp-direct"
     feedback_gain: str = "lqr"
     feedback_input_weight: float = 300.0
@@ -178,7 +188,8 @@ class MpcConfig:
 
     def __post_init__(self) -> None:
         for name, value in (("controller", self.controller), ("input_reference", self.input_reference),
-                            ("feedback_gain", self.feedback_gain), ("qp_backend", self.qp_backend)):
+                            ("feedback_gain", self.feedback_gain), ("qp_backend", self.qp_backend),
+                            ("linearization_point", self.linearization_point)):
             if not isinstance(value, str):
                 raise ConfigError(None, name, f"must be a string, got {type(value).__name__} {value!r}")
         if self.controller not in CONTROLLER_NAMES:
@@ -189,6 +200,9 @@ class MpcConfig:
             raise ConfigError(None, "actuator_model", f"none or lag, got {self.actuator_model!r}")
         if self.qp_backend not in ("osqp-direct", "osqp"):
             raise ConfigError(None, "qp_backend", f"osqp-direct or osqp, got {self.qp_backend!r}")
+        if self.linearization_point not in ("auto", "predicted", "measured"):
+            raise ConfigError(None, "linearization_point",
+                              f"auto, predicted or measured, got {self.linearization_point!r}")
         if self.feedback_gain not in ("paper", "lqr"):
             raise ConfigError(None, "feedback_gain", f"paper or lqr, got {self.feedback_gain!r}")
         for name, size in _VECTOR_SIZES.items():

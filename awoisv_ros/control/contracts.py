@@ -34,6 +34,10 @@ class Controller(Protocol):
     def step(self, meas: MeasuredState, ref: Reference) -> Command:
         ...
 
+    def prepare(self) -> None:
+        """Work for the next step that needs no new measurement (LtvMpc: its linearisation), run
+        once this step's command is sent; step() runs what was not prepared itself."""
+
 
 @runtime_checkable
 class PredictionModel(Protocol):
@@ -73,10 +77,18 @@ class QpBackend(Protocol):
 @runtime_checkable
 class ErrorEstimator(Protocol):
     """Tube error e = x_measured - x_nominal (NX,) in, the error the ancillary feedback acts on out.
-    `a_e` (NX, NX): the error transition of the step that just ended; `drive` (NX,): the known
-    effect of the integral input on e. Reset when the tube is re-centred."""
+    `predict` propagates the estimate over the step that starts now (`a_e` (NX, NX): its error
+    transition; `drive` (NX,): the known effect of the integral input on e), run once the command
+    is out; `correct` takes the next sample in. `update` is the two in turn. Reset when the tube is
+    re-centred (the step then predicts from the reset estimate)."""
 
     def reset(self) -> None:
+        ...
+
+    def predict(self, a_e: np.ndarray, drive: np.ndarray | None = None) -> None:
+        ...
+
+    def correct(self, e: np.ndarray) -> np.ndarray:
         ...
 
     def update(self, e: np.ndarray, a_e: np.ndarray, drive: np.ndarray | None = None) -> np.ndarray:

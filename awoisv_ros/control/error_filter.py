@@ -38,6 +38,12 @@ class IdentityEstimator:
     def reset(self) -> None:
         pass
 
+    def predict(self, a_e: np.ndarray, drive: np.ndarray | None = None) -> None:
+        pass
+
+    def correct(self, e: np.ndarray) -> np.ndarray:
+        return e
+
     def update(self, e: np.ndarray, a_e: np.ndarray, drive: np.ndarray | None = None) -> np.ndarray:
         return e
 
@@ -63,9 +69,17 @@ class FilteredError:
 
     def update(self, e: np.ndarray, a_e: np.ndarray, drive: ArrayLike | None = None) -> np.ndarray:
         """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
-        (zero if None); returns e_hat (5,)."""
+        (zero if None): predict, then correct; returns e_hat (5,)."""
+        self.predict(a_e, drive)
+        return self.correct(e)
+
+    def predict(self, a_e: np.ndarray, drive: ArrayLike | None = None) -> None:
+        """Propagate the estimate to the next sample: transition a_e (5, 5), known input drive (5,)."""
         self.kf.F = a_e
         self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(NX, 1))
+
+    def correct(self, e: np.ndarray) -> np.ndarray:
+        """The sample e (5,) into the predicted estimate, then the hysteresis; returns e_hat (5,)."""
         # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
         self.kf.update(np.asarray(e, dtype=float).reshape(NX, 1), H=self.kf.H)
         filtered = self.kf.x.ravel()

@@ -1,4 +1,4 @@
-"""LTV-MPC on OSQP: linearise the Frenet model at the current point, exact ZOH, one QP per step.
+"""LTV-MPC on OSQP: linearise the Frenet model at one point, exact ZOH, one QP per step.
 
 The same class runs the nominal LTVMPC; awoisv_ros.control.tube_mpc adds the tube feedback.
 Per step: validate -> linearise (casadi, one point: A, B, the affine term and the wheel angles'
@@ -6,11 +6,26 @@ Jacobian) -> ZOH (scipy expm; curvature of each stage enters the affine term) ->
 persistent OSQP problem -> solve -> project the input into the exact LoSM set -> wheel angles.
 A failed solve reuses the previous plan shifted in time for up to `max_fallback_steps` steps,
 then asks for a safe stop.
+
+Linearisation point (`linearization_point`): `measured` linearises at the step's initial state
+(the paper). `predicted` splits the step as a real-time iteration does: each step
+predicts its initial state one control period ahead with its own model and input (for the tube
+variants, the next nominal state), and `prepare()`, called once the command is out, linearises,
+discretises and writes the QP matrix there; the next step, once its measurement arrives, only
+writes vectors and solves. That step uses the prepared linearisation when its initial state,
+speed and curvature lie within `prepare_tolerance` of the predicted ones (and its input is the
+one prepared for); otherwise it linearises at its own point, as `measured` does. step() runs the
+preparation itself first when prepare() was not called (offline loops): the results are the same.
+`auto` (default) is `predicted` for the tube variants, whose initial state is their nominal state,
+known one step ahead but for the nominal correction, and `measured` for LTVMPC and C-MPC, which
+start from the noisy measurement itself (docs/results.md, "Linearisation point": predicting it
+cost LTVMPC about 4 % of its heading median).
 """
 from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -110,11 +125,29 @@ class FallbackPlan:
         return self.u[k], self.x[k:]
 
 
+class Linearisation(NamedTuple):
+    """The model linearised and discretised at one point (state with s = 0, input, curvature 1/m,
+    speed m/s): ZOH matrices at (mpc_period, control_period), the wheel angles' Jacobian and the
+    LoSM tangent (a rad, b rad/rad) at that input."""
+
+    x: np.ndarray
+    u: np.ndarray
+    kappa: float
+    v: float
+    ad: np.ndarray        # (2, NX, NX)
+    bd: np.ndarray        # (2, NX, NU)
+    cd: np.ndarray        # (2, NX)
+    c_delta: np.ndarray   # (n_wheels, NU)
+    losm_a: float
+    losm_b: float
+
+
 class LtvMpc:
     """Nominal LTVMPC (paper Sec. 4.2) with the Frenet model of SPEC.md. `model`: FrenetModel
     by default (one per controller); another model must provide linearize_affine."""
 
     name = "ltvmpc"
+    auto_point = "measured"   # what linearization_point auto means for this controller
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
                  model: FrenetModel | None = None) -> None:
@@ -131,6 +164,11 @@ class LtvMpc:
         self._losm_h = vehicle.half_track + cfg.losm_margin
         self._wheel_pos = vehicle.wheel_positions
         self._zoh_steps = np.array([cfg.mpc_period, cfg.control_period])   # s
+        point = self.auto_point if cfg.linearization_point == "auto" else cfg.linearization_point
+        self._predict_point = point == "predicted"
+        self._tolerance = np.asarray(cfg.prepare_tolerance[:4])             # d, e_psi, beta, r
+        self._v_tolerance, self._kappa_tolerance = cfg.prepare_tolerance[4:]
+        self._kappa_step = cfg.control_period / cfg.mpc_period              # stage 0 -> 1 in one period
         self._feedforward = cfg.input_reference == "feedforward"
         self._c_stages = np.empty((self.n, NX))        # per-step buffers of step(): affine terms,
         self._x_ref = np.zeros((self.n + 1, NX))       # state and input references (qp.update
@@ -147,6 +185,45 @@ class LtvMpc:
         self._speed = 0.0
         self.plan = FallbackPlan(self.cfg.max_fallback_steps)
         self.dead_time.reset()
+        self._pending: tuple | None = None           # what the last step left for prepare()
+        self._prepared: Linearisation | None = None  # the next step's linearisation, QP matrix written
+        self._ahead_s = 0.0                          # time of the last prepare() run ahead of a step
+
+    def prepare(self) -> None:
+        """Preparation phase, to call once the command is sent: the last step's bookkeeping for the
+        next one (its predicted state, the tube's nominal state and filter prediction), then, with
+        linearization_point predicted, the linearisation, discretisation and QP matrix at the
+        predicted point (nothing to do before the first step and after a refused or safe-stop step)."""
+        t0 = time.perf_counter()
+        if self._prepare_next():
+            self._ahead_s = time.perf_counter() - t0
+
+    def _prepare_next(self) -> bool:
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            x_first, u_nominal, ad, bd, cd, kappa0, kappa1, v = pending
+            x_next = ad[1] @ x_first + bd[1] @ u_nominal + cd[1]
+            self._after_command(x_next, u_nominal, ad[1], bd[1])
+            if self._predict_point:
+                point = x_next.copy()
+                point[S] = 0.0
+                self._prepared = self._linearise(point, self._project(self._previous_input()),
+                                                 kappa0 + (kappa1 - kappa0) * self._kappa_step, v)
+        return pending is not None
+
+    def _linearise(self, x: np.ndarray, u: np.ndarray, kappa: float, v: float) -> Linearisation:
+        """Linearisation and ZOH at (x, u, kappa, v); writes the QP's matrix."""
+        a, b, c, c_delta = self.model.linearize_affine(x, u, kappa, v)
+        ad, bd, cd = zoh(a, b, c, self._zoh_steps)
+        losm_a, losm_b = losm_tangent(float(u[1]), self._losm_h)
+        self.qp.update_matrix(ad=ad[0], bd=bd[0], c_delta=c_delta, losm_b=losm_b)
+        return Linearisation(x, u, kappa, v, ad, bd, cd, c_delta, losm_a, losm_b)
+
+    def _usable(self, lin: Linearisation | None, x: np.ndarray, u: np.ndarray, kappa: float, v: float) -> bool:
+        """True when the prepared `lin` may stand in for a linearisation at (x, u, kappa, v)."""
+        return (lin is not None and abs(v - lin.v) <= self._v_tolerance
+                and abs(kappa - lin.kappa) <= self._kappa_tolerance
+                and bool((np.abs(x[D:] - lin.x[D:]) <= self._tolerance).all()) and np.array_equal(u, lin.u))
 
     # ---- hooks for the tube variants ------------------------------------------------------------
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
@@ -167,9 +244,10 @@ class LtvMpc:
         """Constraint tightening of the nominal problem (tube variants): beta band, r, inputs, LoSM."""
         return dict(beta=0.0, r=0.0, u=np.zeros(2), theta=0.0)
 
-    def _after_solve(self, x_init: np.ndarray, u_nominal: np.ndarray, ad_c: np.ndarray, bd_c: np.ndarray,
-                     cd_c: np.ndarray) -> None:
-        """Called with the nominal input and the control-period discretisation."""
+    def _after_command(self, x_next: np.ndarray, u_nominal: np.ndarray, ad_c: np.ndarray, bd_c: np.ndarray) -> None:
+        """Called once the command is out (prepare, or the next step's start) with the state
+        predicted one control period ahead (absolute s), the nominal input and the control-period
+        discretisation."""
 
     def _tube_info(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         return None, None
@@ -179,6 +257,9 @@ class LtvMpc:
         """One control step: measured state relative to the path and the reference over the
         horizon (kappa, e_psi_ref sampled at the N+1 MPC stages)."""
         t0 = time.perf_counter()
+        ahead_s, self._ahead_s = self._ahead_s, 0.0
+        self._prepare_next()   # when prepare() was not called since the last step
+        prepared, self._prepared = self._prepared, None
         reason = validate_inputs(meas, ref, self.n, self.cfg)
         if reason:
             return self._safe_command(reason, SolveStatus.REJECTED_INPUT, t0)
@@ -196,8 +277,10 @@ class LtvMpc:
         x_init = x_init.copy()
         x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
         u_lin = self._project(self._previous_input())
-        a, b, c, c_delta = self.model.linearize_affine(x_init, u_lin, float(kappa[0]), v)
-        ad, bd, cd = zoh(a, b, c, self._zoh_steps)
+        kappa0 = float(kappa[0])
+        lin = prepared if self._usable(prepared, x_init, u_lin, kappa0, v) else self._linearise(x_init, u_lin,
+                                                                                               kappa0, v)
+        ad, bd, cd = lin.ad, lin.bd, lin.cd
         c_stages, x_ref, u_ref = self._c_stages, self._x_ref, self._u_ref   # written in full below
         c_stages[:] = cd[0]
         # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)
@@ -208,16 +291,15 @@ class LtvMpc:
         x_ref[:, E_PSI] = e_ref   # the other columns stay zero
         if self._feedforward:
             input_feedforward(kappa, e_ref, u_ref)
-        losm_a, losm_b = losm_tangent(float(u_lin[1]), self._losm_h)
-        tight = self._tightening(losm_b)
+        tight = self._tightening(lin.losm_b)
         u_lo, u_hi = self._input_box(cfg.input_limit - tight["u"])
-        self.qp.update(x_init=x_init, ad=ad[0], bd=bd[0], c=c_stages, x_ref=x_ref, u_ref=u_ref,
-                       u_lo=u_lo, u_hi=u_hi, beta_band=max(cfg.beta_band - tight["beta"], 0.0),
-                       r_max=max(cfg.r_max - tight["r"], 0.0),
-                       terminal_halfwidth=(cfg.terminal_d, cfg.terminal_e_psi),
-                       losm_a=losm_a - tight["theta"], losm_a_first=losm_a, losm_b=losm_b,
-                       c_delta=c_delta, u_prev=u_lin, rate_bound=cfg.steer_rate_max * cfg.mpc_period,
-                       rate_bound_first=cfg.steer_rate_max * cfg.control_period)
+        self.qp.update_vectors(x_init=x_init, c=c_stages, x_ref=x_ref, u_ref=u_ref, u_lo=u_lo, u_hi=u_hi,
+                               beta_band=max(cfg.beta_band - tight["beta"], 0.0),
+                               r_max=max(cfg.r_max - tight["r"], 0.0),
+                               terminal_halfwidth=(cfg.terminal_d, cfg.terminal_e_psi),
+                               losm_a=lin.losm_a - tight["theta"], losm_a_first=lin.losm_a, c_delta=lin.c_delta,
+                               u_prev=u_lin, rate_bound=cfg.steer_rate_max * cfg.mpc_period,
+                               rate_bound_first=cfg.steer_rate_max * cfg.control_period)
         sol = self.qp.solve()
         if sol.ok:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
@@ -234,10 +316,11 @@ class LtvMpc:
                 return self._safe_command(reason, SolveStatus.SAFE_STOP, t0, sol)
             u_nominal, predicted = plan
             status, reason = SolveStatus.SHIFTED_PREVIOUS, f"solver: {sol.status}"
-        x_first = (sol.x[0] if sol.ok else x_init) + _UNIT_S * s0
-        self._after_solve(x_first, u_nominal, ad[1], bd[1], cd[1])
         u = self._project(u_nominal + self._feedback(x_meas))
-        return self._emit(u, status, sol, t0, reason, predicted)
+        cmd = self._emit(u, status, sol, t0, reason, predicted, lin is prepared, ahead_s)
+        x_first = (sol.x[0] if sol.ok else x_init) + _UNIT_S * s0
+        self._pending = (x_first, u_nominal, ad, bd, cd, kappa0, float(kappa[1]), v)
+        return cmd
 
     # ---- helpers ---------------------------------------------------------------------------------
     def _predict_dead_time(self, x: np.ndarray, kappa0: float, v: float) -> np.ndarray:
@@ -267,14 +350,14 @@ class LtvMpc:
         return project_input(u, self.cfg.input_limit, self._losm_h)
 
     def _emit(self, u: np.ndarray, status: SolveStatus, sol: QpSolution, t0: float, reason: str,
-              predicted: np.ndarray | None) -> Command:
+              predicted: np.ndarray | None, prepared: bool, ahead_s: float) -> Command:
         delta = kinematics.wheel_angles_unchecked(u[0], u[1], self._wheel_pos, previous=self.wheel_angles)
         self.u_applied, self.wheel_angles = u, delta
         self.dead_time.sent(u)
         e, e_fb = self._tube_info()
         return Command(float(u[0]), float(u[1]), delta, status, sol.iterations, sol.solve_time_s,
                        time.perf_counter() - t0, reason, False, sol.slack_max if sol.ok else 0.0,
-                       predicted, e, e_fb)
+                       predicted, e, e_fb, prepared, ahead_s if prepared else 0.0)
 
     def _safe_command(self, reason: str, status: SolveStatus, t0: float, sol: QpSolution | None = None) -> Command:
         """Hold the last wheel angles and ask for deceleration to standstill."""

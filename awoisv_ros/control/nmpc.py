@@ -213,6 +213,10 @@ class Nmpc:
         self._duals: tuple | None = None          # (lam_g, lam_x) of that solution, if usable
         self._since_guess = 0                     # control steps since that solution
 
+    def prepare(self) -> None:
+        """Nothing to prepare ahead: IPOPT solves the full nonlinear problem from the measurement
+        (its warm start is the previous solution, already at hand)."""
+
     @property
     def planned_inputs(self) -> np.ndarray | None:
         """Inputs (N, NU) of the last successful solve, or None."""

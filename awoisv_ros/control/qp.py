@@ -14,13 +14,15 @@ states x = [s, d, e_psi, beta, r], inputs u = [theta_R, beta_R], slacks of the s
          |C_delta (u_k - u_{k-1})| <= omega_max T_mpc            (steering rate between stages)
          |C_delta (u_0 - u_prev)|  <= omega_max T_control        (the command applied now)
 
-Each step only values change: `update` writes q, l, u and the A-matrix values (kept in CSC order)
-in place through precomputed index maps (no setup, no sparse rebuild); OSQP keeps its workspace and
-warm start. Two backends carry the per-step calls: `OsqpBackend` (reference) through OSQP's public
-Python API, and `OsqpDirectBackend` (default, the fast path) straight to the extension solver
-(`OSQP._solver`, osqp 1.1), skipping what the wrapper adds per call (clipping l, u to
-+-OSQP_INFTY, stored clipped here from the start; the derivative cache; a copy of every info
-field). Both give the same solutions (test/test_qp.py); without the extension attribute the
+Each step only values change: `update_matrix` writes the A-matrix values of a linearisation (kept
+in CSC order; OSQP refactorises its KKT matrix) and `update_vectors` q, l, u, in place through
+precomputed index maps (no setup, no sparse rebuild); OSQP keeps its workspace and warm start. The
+two parts are separate so that a controller can write the matrix before its measurement arrives
+(LtvMpc.prepare); `update` writes both. Two backends carry the per-step calls: `OsqpBackend`
+(reference) through OSQP's public Python API, and `OsqpDirectBackend` (default, the fast path)
+straight to the extension solver (`OSQP._solver`, osqp 1.1), skipping what the wrapper adds per
+call (clipping l, u to +-OSQP_INFTY, stored clipped here from the start; the derivative cache; a
+copy of every info field). Both give the same solutions (test/test_qp.py); without the extension attribute the
 direct backend falls back to the public API.
 """
 from __future__ import annotations
@@ -37,7 +39,7 @@ from numpy.typing import ArrayLike
 from .layout import BETA, E_PSI, NU, NX, D, R
 
 INF = osqp.constant("OSQP_INFTY")  # OSQP's infinite bound (it clips larger values to it)
-# the per-step bound scalars of MpcQp.update, in the order it writes them after the constants
+# the per-step bound scalars of MpcQp.update_vectors, in the order it writes them after the constants
 _BOUND_SCALARS = ("zero", "inf", "-inf", "-beta_band", "beta_band", "-r_max", "r_max", "-d_f", "d_f",
                   "e_lo", "e_hi", "-losm_a", "losm_a", "-losm_a_first", "losm_a_first", "-rate", "rate")
 _K = {name: i for i, name in enumerate(_BOUND_SCALARS)}
@@ -110,8 +112,11 @@ class OsqpBackend:
         self.solver = osqp.OSQP()
         self.solver.setup(p_mat, q, a_mat, lo, hi, **settings)
 
-    def update(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, a_values: np.ndarray) -> None:
-        self.solver.update(q=q, l=lo, u=hi, Ax=a_values)
+    def update_matrix(self, a_values: np.ndarray) -> None:
+        self.solver.update(Ax=a_values)
+
+    def update_vectors(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        self.solver.update(q=q, l=lo, u=hi)
 
     def solve(self) -> tuple[Any, np.ndarray | None]:
         """(info with status, iter, prim_res, dual_res; primal solution or None)."""
@@ -130,11 +135,15 @@ class OsqpDirectBackend(OsqpBackend):
         super().__init__(p_mat, q, a_mat, lo, hi, settings)
         self._ext = getattr(self.solver, "_solver", None)
 
-    def update(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray, a_values: np.ndarray) -> None:
+    def update_matrix(self, a_values: np.ndarray) -> None:
         if self._ext is None:
-            return super().update(q, lo, hi, a_values)
-        self._ext.update_data_vec(q=q, l=lo, u=hi)
+            return super().update_matrix(a_values)
         self._ext.update_data_mat(P_x=None, P_i=None, A_x=a_values, A_i=None)
+
+    def update_vectors(self, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        if self._ext is None:
+            return super().update_vectors(q, lo, hi)
+        self._ext.update_data_vec(q=q, l=lo, u=hi)
 
     def solve(self) -> tuple[Any, np.ndarray | None]:
         if self._ext is None:
@@ -283,11 +292,11 @@ class MpcQp:
         self._build_gather_maps()
 
     def _build_gather_maps(self) -> None:
-        """Index maps of `update`: this step's A values are one gather from [Ad, Bd, C_delta, b]
-        times a sign, and l, u are each one gather from [x_init, c, u_lo, u_hi, the first
-        steering-rate bounds, the bound scalars and the constants 0, +-INF], so a step writes three
-        arrays with a few numpy calls instead of a few dozen slice writes (the cost of those calls,
-        not of the copying, is what a step pays once other work has swept the caches)."""
+        """Index maps of update_matrix and update_vectors: the A values are one gather from [Ad, Bd,
+        C_delta, b] times a sign, and l, u are each one gather from [x_init, c, u_lo, u_hi, the
+        first steering-rate bounds, the bound scalars and the constants 0, +-INF], so a step writes
+        three arrays with a few numpy calls instead of a few dozen slice writes (the cost of those
+        calls, not of the copying, is what a step pays once other work has swept the caches)."""
         n, nw, v = self.n, self.n_wheels, self._views
         # A values: source [Ad (NX*NX), Bd (NX*NU), C_delta (nw*NU), losm_b]
         a_src = np.arange(NX * NX)
@@ -351,17 +360,33 @@ class MpcQp:
                u_ref: np.ndarray, u_lo: np.ndarray, u_hi: np.ndarray, beta_band: float, r_max: float,
                terminal_halfwidth: tuple[float, float], losm_a: float, losm_a_first: float, losm_b: float,
                c_delta: np.ndarray, u_prev: np.ndarray, rate_bound: float, rate_bound_first: float) -> None:
-        """Write this step's numbers. x_init (NX,); ad (NX,NX), bd (NX,NU) shared by all stages; c (n, NX);
-        x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,); beta_band, r_max scalars (tightened);
-        terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a + losm_b beta (beta rows sign-mirrored);
-        losm_a_first: the (untightened) bound of stage 0, which must keep u_prev feasible;
-        c_delta (n_wheels, NU); u_prev (NU,); rate_bound: max |delta change| between stages (rad);
-        rate_bound_first: max |delta change| from u_prev to u_0 (rad, one control period).
-        The values are gathered through the maps of _build_gather_maps."""
+        """Write all of this step's numbers: update_matrix, then update_vectors (arguments there)."""
+        self.update_matrix(ad=ad, bd=bd, c_delta=c_delta, losm_b=losm_b)
+        self.update_vectors(x_init=x_init, c=c, x_ref=x_ref, u_ref=u_ref, u_lo=u_lo, u_hi=u_hi, beta_band=beta_band,
+                            r_max=r_max, terminal_halfwidth=terminal_halfwidth, losm_a=losm_a,
+                            losm_a_first=losm_a_first, c_delta=c_delta, u_prev=u_prev, rate_bound=rate_bound,
+                            rate_bound_first=rate_bound_first)
+
+    def update_matrix(self, *, ad: np.ndarray, bd: np.ndarray, c_delta: np.ndarray, losm_b: float) -> None:
+        """Write the constraint matrix of a linearisation: ad (NX,NX), bd (NX,NU) shared by all
+        stages; c_delta (n_wheels, NU) of the steering-rate rows; losm_b, the LoSM slope (rad/rad,
+        beta rows sign-mirrored). One gather from [Ad, Bd, C_delta, b] through _build_gather_maps."""
         src = self._a_src
         np.concatenate((ad.ravel(), bd.ravel(), c_delta.ravel(), (losm_b,)), out=src)
         vals = self._values
         vals[self._a_pos] = src[self._a_gather] * self._a_sign
+        self.backend.update_matrix(vals)
+
+    def update_vectors(self, *, x_init: np.ndarray, c: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+                       u_lo: np.ndarray, u_hi: np.ndarray, beta_band: float, r_max: float,
+                       terminal_halfwidth: tuple[float, float], losm_a: float, losm_a_first: float,
+                       c_delta: np.ndarray, u_prev: np.ndarray, rate_bound: float, rate_bound_first: float) -> None:
+        """Write q, l and u. x_init (NX,); c (n, NX); x_ref (n+1, NX); u_ref (n, NU); u_lo/u_hi (NU,);
+        beta_band, r_max scalars (tightened); terminal_halfwidth (d_f, e_f); LoSM |theta| <= losm_a
+        + losm_b beta, losm_a_first: the (untightened) bound of stage 0, which must keep u_prev
+        feasible; c_delta (n_wheels, NU) as written by update_matrix; u_prev (NU,); rate_bound: max
+        |delta change| between stages (rad); rate_bound_first: max |delta change| from u_prev to u_0
+        (rad, one control period). One gather each from the sources of _build_gather_maps."""
         np.multiply(self._q_state_scale, x_ref, out=self._q_states)
         np.multiply(self._q_input_scale, u_ref, out=self._q_inputs)
         d_f, e_f = terminal_halfwidth
@@ -377,7 +402,7 @@ class MpcQp:
         b_src[p_k] = k
         b_src.take(self._lo_map, out=self.l, mode="clip")   # clip: unbuffered (valid maps)
         b_src.take(self._hi_map, out=self.u, mode="clip")
-        self.backend.update(self.q, self.l, self.u, vals)
+        self.backend.update_vectors(self.q, self.l, self.u)
 
     def solve(self) -> QpSolution:
         t0 = time.perf_counter()

@@ -26,7 +26,7 @@ from ..vehicle import VehicleParams
 from .config import MpcConfig
 from .contracts import ErrorEstimator
 from .error_filter import FilteredError, IdentityEstimator
-from .layout import NU, NX
+from .layout import NX
 from .ltvmpc import LtvMpc
 from .prediction_model import FrenetModel
 from .tube import INTEGRATED, NE, TubeTable, Z, gain_fingerprint, integrator_decay, synthesize
@@ -56,6 +56,7 @@ class TubeLtvMpc(LtvMpc):
     ErrorEstimator. The estimator is reset whenever the tube is re-centred."""
 
     name = "t-ltvmpc"
+    auto_point = "predicted"   # the nominal state: known one step ahead
 
     def __init__(self, vehicle: VehicleParams, config: MpcConfig | None = None,
                  model: FrenetModel | None = None, tube: TubeTable | None = None,
@@ -79,9 +80,7 @@ class TubeLtvMpc(LtvMpc):
         self._e_fb = np.zeros(NX)
         self.z = np.zeros(2)
         self._half_widths = np.zeros(NE)
-        self._a_e = np.eye(NX)         # error transition of the step that ends now (filter prediction)
-        self._a_e_next = np.eye(NX)    # ... of the step that starts now
-        self._bd_c = np.zeros((NX, NU))
+        self._a_e = np.eye(NX)          # error transition of the step that ends now (filter prediction)
         self._drive = np.zeros(NX)      # effect of the integral input applied in the previous step
         self.gain = np.zeros((2, NE))
 
@@ -99,21 +98,20 @@ class TubeLtvMpc(LtvMpc):
             self.resets += 1
             self.estimator.reset()
             self._drive = np.zeros(NX)
+            self.estimator.predict(self._a_e, self._drive)
         elif self._correction.any():
             self.x_bar += self._correction * (x_meas - self.x_bar)
         self._e = x_meas - self.x_bar
         return self.x_bar.copy()
 
     def _feedback(self, x_meas: np.ndarray) -> np.ndarray:
-        self._e_fb = self.estimator.update(self._e, self._a_e, self._drive)
-        self._a_e = self._a_e_next
+        self._e_fb = self.estimator.correct(self._e)   # predicted when the previous step ended
         k_i = self.gain[:, _Z_COLUMNS]
         if abs(self._speed) >= INTEGRATION_MIN_SPEED and k_i.any():
             self.z = self._decay * self.z + self.cfg.control_period * self._e[_INTEGRATED_ROWS]
             u_i = np.abs(k_i @ self.z).max()
             if u_i > self.cfg.integral_limit:
                 self.z *= self.cfg.integral_limit / u_i
-        self._drive = self._keep @ (self._bd_c @ (k_i @ self.z))   # the integral input's effect on the next e
         return self.gain @ np.concatenate([self._e_fb, self.z])
 
     def _tightening(self, losm_b: float) -> dict:
@@ -133,11 +131,14 @@ class TubeLtvMpc(LtvMpc):
         the model and the steering-rate rows."""
         return self.u_bar
 
-    def _after_solve(self, x_init: np.ndarray, u_nominal: np.ndarray, ad_c: np.ndarray, bd_c: np.ndarray,
-                     cd_c: np.ndarray) -> None:
+    def _after_command(self, x_next: np.ndarray, u_nominal: np.ndarray, ad_c: np.ndarray, bd_c: np.ndarray) -> None:
+        """The next nominal state and input; the error transition of the step that starts now and
+        the integral input's effect on the next error, into the estimator's prediction."""
         self.u_bar = np.asarray(u_nominal, dtype=float).copy()
-        self._a_e_next, self._bd_c = self._keep @ (ad_c + bd_c @ self.gain[:, :5]), bd_c
-        self.x_bar = ad_c @ x_init + bd_c @ u_nominal + cd_c
+        self.x_bar = x_next
+        self._a_e = self._keep @ (ad_c + bd_c @ self.gain[:, :5])
+        self._drive = self._keep @ (bd_c @ (self.gain[:, _Z_COLUMNS] @ self.z))
+        self.estimator.predict(self._a_e, self._drive)
 
     def _tube_info(self) -> tuple[np.ndarray, np.ndarray]:
         return self._e.copy(), self._e_fb.copy()

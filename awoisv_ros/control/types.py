@@ -63,6 +63,8 @@ class Command:
     predicted_states: np.ndarray | None = None   # (N+1, 5) nominal prediction
     tube_error: np.ndarray | None = None         # e = x - x_bar (5,)
     feedback_error: np.ndarray | None = None     # error actually fed back (raw or filtered) (5,)
+    prepared: bool = False       # the step used the linearisation prepared ahead (LtvMpc.prepare)
+    prepare_time_s: float = 0.0  # that preparation's time when prepare() ran it before the step (not in step_time_s)
 
     @property
     def solved(self) -> bool:

@@ -189,10 +189,12 @@ class MpcSolverNode(Node):
         self.speed_pub.publish(self._speed_msg)
         self.steer_pub.publish(self._steer_msg)
         self.status_pub.publish(array_msg(stamp, [self._solve_status(cmd)]))
+        self.controller.prepare()   # the next step's linearisation, now that the commands are out
 
     def _solve_status(self, cmd):
         values = {"controller": self.cfg.controller, "status": cmd.status.value, "iterations": cmd.iterations,
                   "solve_time_ms": cmd.solve_time_s * 1e3, "step_time_ms": cmd.step_time_s * 1e3,
+                  "prepared": cmd.prepared, "prepare_time_ms": cmd.prepare_time_s * 1e3,
                   "theta_R": cmd.theta_R, "beta_R": cmd.beta_R, "safe_stop": cmd.safe_stop,
                   "slack_max": cmd.slack_max, "failures": self.failures, "steps": self.steps}
         for label, vec in (("tube_error", cmd.tube_error), ("feedback_error", cmd.feedback_error)):

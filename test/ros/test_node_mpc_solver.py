@@ -71,6 +71,25 @@ def test_one_step_per_horizon_with_the_controllers_output(ros, setup):
     assert node.steps == 1
 
 
+def test_the_node_prepares_the_next_step_after_its_commands(ros, setup):
+    node, pubs, outs, path = setup
+    NS = ros.now_ns()
+    second = (STATE[0] + 0.07, STATE[1] - 0.01) + tuple(STATE[2:])
+    h1 = _send(ros, pubs, path, NS)
+    assert ros.spin_until(lambda: len(outs[qos.MPC_STATUS]) == 1, 10.0)
+    h2 = _send(ros, pubs, path, NS + 20_000_000, state=second)
+    assert ros.spin_until(lambda: len(outs[qos.MPC_STATUS]) == 2, 10.0)
+    status = status_values(outs[qos.MPC_STATUS].last.status[0])
+    assert status["prepared"] == "True" and float(status["prepare_time_ms"]) > 0
+    # the same commands as a controller that prepares inside its steps (offline loops)
+    reference = make_controller("ft-ltvmpc", VehicleParams.default(), MpcConfig.from_yaml())
+    reference.step(MeasuredState(*STATE), h1)
+    cmd = reference.step(MeasuredState(*second), h2)
+    steer = [m for m in outs[qos.STEER_CMD].msgs if cv.ns_from_stamp(m.header.stamp) == NS + 20_000_000]
+    assert len(steer) == 1 and (steer[0].vector.x, steer[0].vector.y) == pytest.approx((cmd.theta_R, cmd.beta_R),
+                                                                                       abs=1e-6)
+
+
 def test_horizon_with_the_wrong_stage_spacing_is_dropped(ros, setup):
     node, pubs, outs, path = setup
     NS = ros.now_ns()
