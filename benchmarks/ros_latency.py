@@ -186,6 +186,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
     status = run.get("/awoisv/mpc_status")
     step_ms = dict(zip(status.stamp_ns.tolist(), (status["step_time_s"] * 1e3).tolist())) if status else {}
     prepared = status["prepared"] > 0 if status else np.zeros(0, dtype=bool)   # (a float column)
+    ahead = status["prepare_time_s"] > 0 if status else np.zeros(0, dtype=bool)
     odom = run.get("/odom")
     odom_stamps = set(odom.stamp_ns.tolist() if odom else []) | set(received)
     period_ms = 20.0
@@ -203,7 +204,7 @@ def measure(duration: float, out_dir: Path, compose_tracker: bool = False, scena
         "latency_from_odometry_in": _stats([latency[s] - (received[s] - s) * 1e-6
                                             for s in cycles if s in received]),
         "controller_step": _stats([step_ms[s] for s in stepped]),
-        "controller_prepare": _stats(status["prepare_time_s"][prepared] * 1e3 if status else []),
+        "controller_prepare": _stats(status["prepare_time_s"][ahead] * 1e3 if status else []),
         "prepared_steps": int(prepared.sum()), "controller_steps": int(prepared.size),
         "stages": hops(cycles, node_received, latency),
         "deadline_misses": len(no_cycle) + len(late), "odometry_without_cycle": len(no_cycle),

@@ -14,8 +14,9 @@ variants, the next nominal state), and `prepare()`, called once the command is o
 discretises and writes the QP matrix there; the next step, once its measurement arrives, only
 writes vectors and solves. That step uses the prepared linearisation when its initial state,
 speed and curvature lie within `prepare_tolerance` of the predicted ones (and its input is the
-one prepared for); otherwise it linearises at its own point, as `measured` does. step() runs the
-preparation itself first when prepare() was not called (offline loops): the results are the same.
+one prepared for); otherwise it linearises at its own point, as `measured` does. In every mode
+prepare() also runs the last step's bookkeeping for the next one (the tube's nominal state and
+filter prediction). step() runs what prepare() did not (offline loops): the results are the same.
 `auto` (default) is `predicted` for the tube variants, whose initial state is their nominal state,
 known one step ahead but for the nominal correction, and `measured` for LTVMPC and C-MPC, which
 start from the noisy measurement itself (docs/results.md, "Linearisation point": predicting it
@@ -357,7 +358,7 @@ class LtvMpc:
         e, e_fb = self._tube_info()
         return Command(float(u[0]), float(u[1]), delta, status, sol.iterations, sol.solve_time_s,
                        time.perf_counter() - t0, reason, False, sol.slack_max if sol.ok else 0.0,
-                       predicted, e, e_fb, prepared, ahead_s if prepared else 0.0)
+                       predicted, e, e_fb, prepared, ahead_s)
 
     def _safe_command(self, reason: str, status: SolveStatus, t0: float, sol: QpSolution | None = None) -> Command:
         """Hold the last wheel angles and ask for deceleration to standstill."""

@@ -64,7 +64,7 @@ class Command:
     tube_error: np.ndarray | None = None         # e = x - x_bar (5,)
     feedback_error: np.ndarray | None = None     # error actually fed back (raw or filtered) (5,)
     prepared: bool = False       # the step used the linearisation prepared ahead (LtvMpc.prepare)
-    prepare_time_s: float = 0.0  # that preparation's time when prepare() ran it before the step (not in step_time_s)
+    prepare_time_s: float = 0.0  # time of prepare() run ahead of this step (not in step_time_s; 0: the step ran it)
 
     @property
     def solved(self) -> bool:

@@ -16,6 +16,11 @@
 4. The casadi evaluation buffers of control.prediction_model.FrenetModel (f, linearize_point and
    linearize_affine write into preallocated arrays). Contract: one thread per model; guard: a call
    from a second thread raises RuntimeError instead of corrupting the other thread's numbers.
+5. The controller's preparation phase (control/ltvmpc.py, LtvMpc.prepare): mpc_solver calls
+   `controller.prepare()` after publishing a step's commands (in a composed process, after the
+   chain's CAN frames), so the next step's linearisation, ZOH, QP matrix and bookkeeping are off
+   the critical path. Contract: the prepared linearisation belongs to the next step. Guard: a
+   step uses it only within `prepare_tolerance` of its own point, else linearises itself.
 """
 from __future__ import annotations
 
