@@ -69,6 +69,42 @@ def test_a_point_beyond_the_tolerance_is_linearised_itself(vehicle, component, o
     assert near.prepared and not far.prepared and far.solved
 
 
+def test_any_schedule_of_prepare_calls_gives_the_commands_of_steps_that_prepare_themselves(vehicle):
+    """prepare() once, twice or not at all between steps, a refused input and a reset on the way."""
+    pairs = _inputs(40, seed=2)
+    pairs[12] = (replace(pairs[12][0], d=float("nan")), pairs[12][1])
+    for name in ("ltvmpc", "ft-ltvmpc"):
+        by_node, offline = make_controller(name, vehicle, PREDICTED), make_controller(name, vehicle, PREDICTED)
+        node_cmds, offline_cmds = [], []
+        for k, pair in enumerate(pairs):
+            if k == 25:
+                by_node.reset()
+                offline.reset()
+            node_cmds.append(by_node.step(*pair))
+            offline_cmds.append(offline.step(*pair))
+            for _ in range(k % 3):   # 0, 1 or 2 calls
+                by_node.prepare()
+        assert [_fields(c) for c in node_cmds] == [_fields(c) for c in offline_cmds]
+        assert node_cmds[12].safe_stop and not node_cmds[13].prepared and not node_cmds[25].prepared
+
+
+def test_a_curvature_step_within_the_tolerance_is_previewed(vehicle):
+    """An arc just inside the curvature tolerance after two straight steps: the stage curvatures
+    are taken relative to the prepared linearisation's (straight) curvature, so the command follows
+    the arc (a preview relative to the step's own curvature left it 0.59 deg off, at the
+    straight's command)."""
+    straight, arc = Reference(np.zeros(N + 1), np.zeros(N + 1)), Reference(np.full(N + 1, 0.009), np.zeros(N + 1))
+    cmds = {}
+    for point in ("measured", "predicted"):
+        ctrl = make_controller("ltvmpc", vehicle, MpcConfig(linearization_point=point))
+        for s, ref in ((0.0, straight), (0.1, straight), (0.2, arc)):
+            cmd = ctrl.step(MeasuredState(s, 0.1, 0.0, 0.0, 0.0, 5.0), ref)
+            ctrl.prepare()
+        cmds[point] = cmd
+    assert cmds["predicted"].prepared and not cmds["measured"].prepared
+    assert abs(cmds["predicted"].theta_R - cmds["measured"].theta_R) < np.radians(0.2)
+
+
 def test_a_curvature_jump_beyond_the_tolerance_is_linearised_itself(vehicle):
     ctrl = make_controller("ft-ltvmpc", vehicle)
     meas = MeasuredState(0.0, 0.1, 0.0, 0.0, 0.0, 5.0)

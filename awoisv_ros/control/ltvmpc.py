@@ -210,15 +210,18 @@ class LtvMpc:
                 point[S] = 0.0
                 self._prepared = self._linearise(point, self._project(self._previous_input()),
                                                  kappa0 + (kappa1 - kappa0) * self._kappa_step, v)
+                self._write_matrix(self._prepared)
         return pending is not None
 
     def _linearise(self, x: np.ndarray, u: np.ndarray, kappa: float, v: float) -> Linearisation:
-        """Linearisation and ZOH at (x, u, kappa, v); writes the QP's matrix."""
+        """Linearisation and ZOH at (x, u, kappa, v)."""
         a, b, c, c_delta = self.model.linearize_affine(x, u, kappa, v)
         ad, bd, cd = zoh(a, b, c, self._zoh_steps)
         losm_a, losm_b = losm_tangent(float(u[1]), self._losm_h)
-        self.qp.update_matrix(ad=ad[0], bd=bd[0], c_delta=c_delta, losm_b=losm_b)
         return Linearisation(x, u, kappa, v, ad, bd, cd, c_delta, losm_a, losm_b)
+
+    def _write_matrix(self, lin: Linearisation) -> None:
+        self.qp.update_matrix(ad=lin.ad[0], bd=lin.bd[0], c_delta=lin.c_delta, losm_b=lin.losm_b)
 
     def _usable(self, lin: Linearisation | None, x: np.ndarray, u: np.ndarray, kappa: float, v: float) -> bool:
         """True when the prepared `lin` may stand in for a linearisation at (x, u, kappa, v)."""
@@ -284,11 +287,18 @@ class LtvMpc:
         ad, bd, cd = lin.ad, lin.bd, lin.cd
         c_stages, x_ref, u_ref = self._c_stages, self._x_ref, self._u_ref   # written in full below
         c_stages[:] = cd[0]
-        # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step)
+        # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step), in
+        # place of the linearisation's curvature and speed (a prepared one's are the prediction's)
+        cos_heading = math.cos(x_init[E_PSI] + x_init[BETA])
         denom = 1.0 - kappa[:n] * x_init[D]
-        ds_k = v * math.cos(x_init[E_PSI] + x_init[BETA]) / np.where(np.abs(denom) < 0.1, 0.1, denom)
-        c_stages[:, S] += (ds_k - ds_k[0]) * cfg.mpc_period
-        c_stages[:, E_PSI] -= (kappa[:n] * ds_k - kappa[0] * ds_k[0]) * cfg.mpc_period
+        ds_k = v * cos_heading / np.where(np.abs(denom) < 0.1, 0.1, denom)
+        if lin is prepared:
+            denom_lin = 1.0 - lin.kappa * x_init[D]
+            kappa_lin, ds_lin = lin.kappa, lin.v * cos_heading / (denom_lin if abs(denom_lin) >= 0.1 else 0.1)
+        else:
+            kappa_lin, ds_lin = kappa[0], ds_k[0]
+        c_stages[:, S] += (ds_k - ds_lin) * cfg.mpc_period
+        c_stages[:, E_PSI] -= (kappa[:n] * ds_k - kappa_lin * ds_lin) * cfg.mpc_period
         x_ref[:, E_PSI] = e_ref   # the other columns stay zero
         if self._feedforward:
             input_feedforward(kappa, e_ref, u_ref)
@@ -301,6 +311,8 @@ class LtvMpc:
                                losm_a=lin.losm_a - tight["theta"], losm_a_first=lin.losm_a, c_delta=lin.c_delta,
                                u_prev=u_lin, rate_bound=cfg.steer_rate_max * cfg.mpc_period,
                                rate_bound_first=cfg.steer_rate_max * cfg.control_period)
+        if lin is not prepared:
+            self._write_matrix(lin)   # after the vectors, as before the split (with osqp_scaling > 0 the order shows)
         sol = self.qp.solve()
         if sol.ok:
             status = SolveStatus.SOLVED if sol.status == "solved" else SolveStatus.SOLVED_INACCURATE
