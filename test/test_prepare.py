@@ -70,9 +70,11 @@ def test_a_point_beyond_the_tolerance_is_linearised_itself(vehicle, component, o
 
 
 def test_any_schedule_of_prepare_calls_gives_the_commands_of_steps_that_prepare_themselves(vehicle):
-    """prepare() once, twice or not at all between steps, a refused input and a reset on the way."""
+    """prepare() once, twice or not at all between steps; a refused input, a jump that re-centres
+    the tube and a reset on the way."""
     pairs = _inputs(40, seed=2)
     pairs[12] = (replace(pairs[12][0], d=float("nan")), pairs[12][1])
+    pairs[18] = (replace(pairs[18][0], d=pairs[18][0].d + 1.5), pairs[18][1])
     for name in ("ltvmpc", "ft-ltvmpc"):
         by_node, offline = make_controller(name, vehicle, PREDICTED), make_controller(name, vehicle, PREDICTED)
         node_cmds, offline_cmds = [], []
@@ -86,6 +88,8 @@ def test_any_schedule_of_prepare_calls_gives_the_commands_of_steps_that_prepare_
                 by_node.prepare()
         assert [_fields(c) for c in node_cmds] == [_fields(c) for c in offline_cmds]
         assert node_cmds[12].safe_stop and not node_cmds[13].prepared and not node_cmds[25].prepared
+        assert not node_cmds[18].prepared and not node_cmds[19].prepared   # 1.5 m off, then back
+    assert by_node.resets >= 3   # (FT-LTVMPC) the start, the jump, the return; then the reset's start
 
 
 def test_a_curvature_step_within_the_tolerance_is_previewed(vehicle):

@@ -20,7 +20,7 @@ filter prediction). step() runs what prepare() did not (offline loops): the resu
 `auto` (default) is `predicted` for the tube variants, whose initial state is their nominal state,
 known one step ahead but for the nominal correction, and `measured` for LTVMPC and C-MPC, which
 start from the noisy measurement itself (docs/results.md, "Linearisation point": predicting it
-cost LTVMPC about 4 % of its heading median).
+cost LTVMPC 3.5 % of its heading median).
 """
 from __future__ import annotations
 

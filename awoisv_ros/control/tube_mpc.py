@@ -53,7 +53,8 @@ def load_tube_table(vehicle: VehicleParams, cfg: MpcConfig) -> TubeTable:
 
 class TubeLtvMpc(LtvMpc):
     """T-LTVMPC: feedback on the raw tube error (IdentityEstimator); FT-LTVMPC passes another
-    ErrorEstimator. The estimator is reset whenever the tube is re-centred."""
+    ErrorEstimator. The estimator is reset whenever the tube is re-centred. x_bar and u_bar hold
+    the next step's nominal state and input once prepare() (or the next step) has run."""
 
     name = "t-ltvmpc"
     auto_point = "predicted"   # the nominal state: known one step ahead

@@ -63,7 +63,7 @@ class Command:
     predicted_states: np.ndarray | None = None   # (N+1, 5) nominal prediction
     tube_error: np.ndarray | None = None         # e = x - x_bar (5,)
     feedback_error: np.ndarray | None = None     # error actually fed back (raw or filtered) (5,)
-    prepared: bool = False       # the step used the linearisation prepared ahead (LtvMpc.prepare)
+    prepared: bool = False       # the step used the linearisation at its predicted point (LtvMpc.prepare)
     prepare_time_s: float = 0.0  # time of prepare() run ahead of this step (not in step_time_s; 0: the step ran it)
 
     @property
