@@ -114,4 +114,3 @@ def zoh(a: np.ndarray, b: np.ndarray, c: np.ndarray, dts: ArrayLike) -> tuple[np
     dts = np.atleast_1d(np.asarray(dts, dtype=float))
     phi = expm_steps(augmented(a, b, c), dts)
     return phi[:, :nx, :nx], phi[:, :nx, nx:nx + nu], phi[:, :nx, -1]
-

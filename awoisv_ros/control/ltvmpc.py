@@ -186,7 +186,7 @@ class LtvMpc:
         self._speed = 0.0
         self.plan = FallbackPlan(self.cfg.max_fallback_steps)
         self.dead_time.reset()
-        self._pending: tuple | None = None           # what the last step left for prepare()
+        self._pending: tuple | None = None           # (x_first, u_nominal, lin, kappa_next) of the last step
         self._prepared: Linearisation | None = None  # the next step's linearisation, QP matrix written
         self._ahead_s = 0.0                          # time of the last prepare() run ahead of a step
 
@@ -202,14 +202,14 @@ class LtvMpc:
     def _prepare_next(self) -> bool:
         pending, self._pending = self._pending, None
         if pending is not None:
-            x_first, u_nominal, ad, bd, cd, kappa0, kappa1, v = pending
-            x_next = ad[1] @ x_first + bd[1] @ u_nominal + cd[1]
-            self._after_command(x_next, u_nominal, ad[1], bd[1])
+            x_first, u_nominal, lin, kappa_next = pending
+            x_next = lin.ad[1] @ x_first + lin.bd[1] @ u_nominal + lin.cd[1]
+            self._after_command(x_next, u_nominal, lin.ad[1], lin.bd[1])
             if self._predict_point:
                 point = x_next.copy()
                 point[S] = 0.0
-                self._prepared = self._linearise(point, self._project(self._previous_input()),
-                                                 kappa0 + (kappa1 - kappa0) * self._kappa_step, v)
+                self._prepared = self._linearise(point, self._project(self._previous_input()), kappa_next,
+                                                 self._speed)
                 self._write_matrix(self._prepared)
         return pending is not None
 
@@ -284,9 +284,8 @@ class LtvMpc:
         kappa0 = float(kappa[0])
         lin = prepared if self._usable(prepared, x_init, u_lin, kappa0, v) else self._linearise(x_init, u_lin,
                                                                                                kappa0, v)
-        ad, bd, cd = lin.ad, lin.bd, lin.cd
         c_stages, x_ref, u_ref = self._c_stages, self._x_ref, self._u_ref   # written in full below
-        c_stages[:] = cd[0]
+        c_stages[:] = lin.cd[0]
         # curvature preview: stage k uses kappa_k in ds/dt and de_psi/dt (first order over a step), in
         # place of the linearisation's curvature and speed (a prepared one's are the prediction's)
         cos_heading = math.cos(x_init[E_PSI] + x_init[BETA])
@@ -332,7 +331,7 @@ class LtvMpc:
         u = self._project(u_nominal + self._feedback(x_meas))
         cmd = self._emit(u, status, sol, t0, reason, predicted, lin is prepared, ahead_s)
         x_first = (sol.x[0] if sol.ok else x_init) + _UNIT_S * s0
-        self._pending = (x_first, u_nominal, ad, bd, cd, kappa0, float(kappa[1]), v)
+        self._pending = (x_first, u_nominal, lin, kappa0 + (float(kappa[1]) - kappa0) * self._kappa_step)
         return cmd
 
     # ---- helpers ---------------------------------------------------------------------------------
