@@ -236,26 +236,39 @@ def _as_flags(field: str, values: Sequence[bool] | None, length: int) -> list[bo
     return flags
 
 
-def _check_finite_angles(field: str, angles: np.ndarray) -> None:
-    if np.isfinite(angles).all():
-        return
-    i = int(np.flatnonzero(~np.isfinite(angles))[0])
-    raise ValueError(f"{field}[{i}] ({_wheel_label(i)}) = {angles[i]} is not finite")
+def _check_finite_angles(field: str, angles) -> None:
+    for i, a in enumerate(angles):
+        if not math.isfinite(a):
+            raise ValueError(f"{field}[{i}] ({_wheel_label(i)}) = {a} is not finite")
 
 
-def _angles_to_deg(field: str, angles: np.ndarray, limit_rad: float) -> np.ndarray:
+def _angle_values(field: str, values: ArrayLike, length: int) -> list[float]:
+    """`length` angles as a list of floats: a 1-D float array or a list/tuple of floats directly
+    (numpy's per-call cost on eight values is a large part of a cold 50 Hz cycle), anything else
+    through _as_vector and its checks."""
+    if isinstance(values, np.ndarray) and values.ndim == 1 and values.dtype == np.float64:
+        angles = values.tolist()
+    elif isinstance(values, (list, tuple)) and all(type(v) is float for v in values):
+        angles = list(values)
+    else:
+        return _as_vector(field, values, length).tolist()
+    if len(angles) != length:
+        raise ValueError(f"{field}: expected shape ({length},), got ({len(angles)},)")
+    return angles
+
+
+def _angles_to_deg(field: str, angles: list[float], limit_rad: float) -> list[float]:
     """Validate angles [rad] against +-limit_rad and return them in deg for the DBC."""
     _check_finite_angles(field, angles)
-    limit_deg = math.degrees(limit_rad)
-    outside = np.abs(angles) > limit_rad + ANGLE_TOLERANCE_RAD
-    if outside.any():
-        i = int(np.flatnonzero(outside)[0])
-        raise ValueError(
-            f"{field}[{i}] ({_wheel_label(i)}) = {angles[i]:.6g} rad "
-            f"({math.degrees(angles[i]):.6g} deg) outside +-{limit_rad:.6g} rad "
-            f"({limit_deg:.6g} deg)"
-        )
-    return np.clip(np.degrees(angles), -limit_deg, limit_deg)
+    limit_deg, bound = math.degrees(limit_rad), limit_rad + ANGLE_TOLERANCE_RAD
+    for i, a in enumerate(angles):
+        if abs(a) > bound:
+            raise ValueError(
+                f"{field}[{i}] ({_wheel_label(i)}) = {a:.6g} rad "
+                f"({math.degrees(a):.6g} deg) outside +-{limit_rad:.6g} rad "
+                f"({limit_deg:.6g} deg)"
+            )
+    return [min(max(math.degrees(a), -limit_deg), limit_deg) for a in angles]
 
 
 def _scalar_in_signal_range(field: str, value: float, signal: cantools.database.can.Signal, unit: str) -> float:
@@ -458,8 +471,8 @@ class AwoisvCodec:
         )
 
     def _steer_signals(self, wheel_angles: ArrayLike) -> list[dict]:
-        angles = _as_vector("wheel_angles", wheel_angles, 2 * self.n_axles)
-        deg = _angles_to_deg("wheel_angles", angles, self.max_steer_rad).tolist()
+        angles = _angle_values("wheel_angles", wheel_angles, 2 * self.n_axles)
+        deg = _angles_to_deg("wheel_angles", angles, self.max_steer_rad)
         return [
             {"LeftAngle": deg[2 * k], "RightAngle": deg[2 * k + 1]} for k in range(self.n_axles)
         ]
@@ -519,7 +532,7 @@ class AwoisvCodec:
         faults: 2N actuator fault flags in wheel order; at_target: N per-axle flags
         (both default to all False).
         """
-        angles = _as_vector("wheel_angles", wheel_angles, 2 * self.n_axles)
+        angles = _angle_values("wheel_angles", wheel_angles, 2 * self.n_axles)
         deg = _angles_to_deg("wheel_angles", angles, ANGLE_SIGNAL_LIMIT_RAD)
         fault_flags = _as_flags("faults", faults, 2 * self.n_axles)
         target_flags = _as_flags("at_target", at_target, self.n_axles)

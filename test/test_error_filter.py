@@ -41,6 +41,45 @@ def test_predict_then_correct_is_update():
     np.testing.assert_array_equal(split.kf.P, whole.kf.P)
 
 
+def _reference_filter(process_var, measurement_var):
+    """filterpy's KalmanFilter driven the plain way (predict, then update(z)), with FilteredError's
+    inverse (LAPACK LU)."""
+    from filterpy.kalman import KalmanFilter
+
+    from awoisv_ros.control.error_filter import lapack_inverse
+    kf = KalmanFilter(dim_x=5, dim_z=5)
+    kf.inv = lapack_inverse
+    kf.H, kf.B = np.eye(5), np.eye(5)
+    kf.Q, kf.R = np.diag(process_var), np.diag(measurement_var)
+    kf.x, kf.P = np.zeros((5, 1)), kf.R.copy()
+    return kf
+
+
+@pytest.mark.parametrize("schedule", ["predict-correct", "with-extra-corrections", "with-resets"])
+def test_the_gain_prepared_in_predict_gives_filterpys_update(schedule):
+    """predict() computes the gain and posterior covariance ahead, correct() only applies the gain:
+    the estimate and covariance equal a plain filterpy predict + update bit for bit, also when a
+    sample comes without a prediction before it (after a reset, or a second sample)."""
+    rng = np.random.default_rng(11)
+    q, r = np.full(5, 1e-3), np.full(5, 4e-4)
+    ours, ref = FilteredError(q, r, np.zeros(5)), _reference_filter(q, r)
+    for k in range(60):
+        e = 0.05 * rng.standard_normal(5)
+        if schedule == "with-resets" and k % 7 == 3:
+            ours.reset()
+            ref.x, ref.P = np.zeros((5, 1)), ref.R.copy()
+        elif not (schedule == "with-extra-corrections" and k % 5 == 2):
+            a_e, drive = np.eye(5) + 0.01 * rng.standard_normal((5, 5)), 1e-3 * rng.standard_normal(5)
+            ours.predict(a_e, drive)
+            ref.F = a_e
+            ref.predict(u=drive.reshape(5, 1))
+        out = ours.correct(e)
+        ref.update(e.reshape(5, 1))
+        np.testing.assert_array_equal(ours.kf.x, ref.x)
+        np.testing.assert_array_equal(ours.kf.P, ref.P)
+        np.testing.assert_array_equal(out, ref.x.ravel())   # hysteresis 0: the estimate itself
+
+
 def test_reset_clears_state():
     f = FilteredError(np.full(5, 1e-3), np.full(5, 1e-3), np.zeros(5))
     f.update(np.ones(5), np.eye(5))

@@ -66,6 +66,7 @@ class FilteredError:
         self.kf.x = np.zeros((NX, 1))
         self.kf.P = self._p0.copy()
         self.output = np.zeros(NX)
+        self._gain_ready = False   # kf.K and kf.P are the correction's for the current prior
 
     def update(self, e: np.ndarray, a_e: np.ndarray, drive: ArrayLike | None = None) -> np.ndarray:
         """Filter one error sample e (5,) with transition a_e (5, 5) and known input drive (5,)
@@ -74,15 +75,27 @@ class FilteredError:
         return self.correct(e)
 
     def predict(self, a_e: np.ndarray, drive: ArrayLike | None = None) -> None:
-        """Propagate the estimate to the next sample: transition a_e (5, 5), known input drive (5,)."""
+        """Propagate the estimate to the next sample: transition a_e (5, 5), known input drive (5,).
+        Also the part of the next correction that needs no sample (the gain and the posterior
+        covariance, filterpy's update at zero innovation), so correct() is one gain product."""
         self.kf.F = a_e
         self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(NX, 1))
+        self.kf.update(self.kf.H @ self.kf.x, H=self.kf.H)   # y = 0: x stays the prior
+        self._gain_ready = True
 
     def correct(self, e: np.ndarray) -> np.ndarray:
-        """The sample e (5,) into the predicted estimate, then the hysteresis; returns e_hat (5,)."""
-        # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
-        self.kf.update(np.asarray(e, dtype=float).reshape(NX, 1), H=self.kf.H)
-        filtered = self.kf.x.ravel()
+        """The sample e (5,) into the predicted estimate, then the hysteresis; returns e_hat (5,).
+        Without a prediction since the last correction (after a reset, or a second sample) this is
+        filterpy's full update on the current estimate."""
+        z = np.asarray(e, dtype=float).reshape(NX, 1)
+        kf = self.kf
+        if self._gain_ready:   # filterpy's x + K (z - H x), with the gain predict() computed
+            kf.y = z - kf.H @ kf.x
+            kf.x = kf.x + kf.K @ kf.y
+            self._gain_ready = False
+        else:   # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
+            kf.update(z, H=kf.H)
+        filtered = kf.x.ravel()
         moved = np.abs(filtered - self.output) >= self.eps
         self.output = np.where(moved, filtered, self.output)
         return self.output.copy()

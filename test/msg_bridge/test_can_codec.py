@@ -345,6 +345,29 @@ def test_steering_rejects_wrong_shape_and_type():
         enc.encode_steering(np.zeros((2, 2)))
 
 
+def test_steering_degrees_are_numpys_for_arrays_lists_and_other_sequences():
+    """The angles go to the DBC as numpy's clip(degrees(angles)) bit for bit, whichever container
+    carries them (float64 array, list of floats, or the array path for ints and float32); one-ulp
+    round-off beyond the limit is snapped to it."""
+    rng = np.random.default_rng(4)
+    limit = math.pi / 2
+    for _ in range(200):
+        angles = rng.uniform(-limit, limit, 8)
+        angles[rng.integers(8)] = math.nextafter(limit, 4.0) * rng.choice([-1.0, 1.0])
+        expected = np.clip(np.degrees(angles), -90.0, 90.0).tolist()
+        for carrier in (angles, angles.tolist(), tuple(angles.tolist()), list(angles)):
+            signals = AwoisvCodec(4)._steer_signals(carrier)
+            got = [v for sig in signals for v in (sig["LeftAngle"], sig["RightAngle"])]
+            assert got == expected
+    ints = AwoisvCodec(1)._steer_signals([1, -1])
+    assert [ints[0]["LeftAngle"], ints[0]["RightAngle"]] == np.degrees([1.0, -1.0]).tolist()
+    bad = np.zeros(8)
+    bad[3] = np.nan
+    for carrier in (bad, bad.tolist(), bad.astype(np.float32)):
+        with pytest.raises(ValueError, match=r"wheel_angles\[3\] \(axle 2 right\) = nan is not finite"):
+            AwoisvCodec(4).encode_steering(carrier)
+
+
 def test_custom_steering_limit():
     enc = AwoisvCodec(1, max_steer_rad=math.radians(30))
     with pytest.raises(ValueError, match="outside"):
