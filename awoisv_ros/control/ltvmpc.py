@@ -167,7 +167,7 @@ class LtvMpc:
         self._zoh_steps = np.array([cfg.mpc_period, cfg.control_period])   # s
         point = self.auto_point if cfg.linearization_point == "auto" else cfg.linearization_point
         self._predict_point = point == "predicted"
-        self._tolerance = np.asarray(cfg.prepare_tolerance[:4])             # d, e_psi, beta, r
+        self._tolerance_list = [float(t) for t in cfg.prepare_tolerance[:4]]   # d, e_psi, beta, r
         self._v_tolerance, self._kappa_tolerance = cfg.prepare_tolerance[4:]
         self._kappa_step = cfg.control_period / cfg.mpc_period              # stage 0 -> 1 in one period
         self._feedforward = cfg.input_reference == "feedforward"
@@ -188,6 +188,7 @@ class LtvMpc:
         self.dead_time.reset()
         self._pending: tuple | None = None           # (x_first, u_nominal, lin, kappa_next) of the last step
         self._prepared: Linearisation | None = None  # the next step's linearisation, QP matrix written
+        self._u_lin: np.ndarray | None = None        # the next step's linearisation input (projected)
         self._ahead_s = 0.0                          # time of the last prepare() run ahead of a step
 
     def prepare(self) -> None:
@@ -205,11 +206,11 @@ class LtvMpc:
             x_first, u_nominal, lin, kappa_next = pending
             x_next = lin.ad[1] @ x_first + lin.bd[1] @ u_nominal + lin.cd[1]
             self._after_command(x_next, u_nominal, lin.ad[1], lin.bd[1])
+            self._u_lin = self._project(self._previous_input())   # fixed until the next step's command
             if self._predict_point:
                 point = x_next.copy()
                 point[S] = 0.0
-                self._prepared = self._linearise(point, self._project(self._previous_input()), kappa_next,
-                                                 self._speed)
+                self._prepared = self._linearise(point, self._u_lin, kappa_next, self._speed)
                 self._write_matrix(self._prepared)
         return pending is not None
 
@@ -225,9 +226,12 @@ class LtvMpc:
 
     def _usable(self, lin: Linearisation | None, x: np.ndarray, u: np.ndarray, kappa: float, v: float) -> bool:
         """True when the prepared `lin` may stand in for a linearisation at (x, u, kappa, v)."""
-        return (lin is not None and abs(v - lin.v) <= self._v_tolerance
-                and abs(kappa - lin.kappa) <= self._kappa_tolerance
-                and bool((np.abs(x[D:] - lin.x[D:]) <= self._tolerance).all()) and np.array_equal(u, lin.u))
+        if lin is None or not (abs(v - lin.v) <= self._v_tolerance and abs(kappa - lin.kappa) <= self._kappa_tolerance):
+            return False
+        # on floats: four numpy calls on four values cost more than the comparisons (cold cache)
+        if not all(abs(a - b) <= t for a, b, t in zip(x[D:].tolist(), lin.x[D:].tolist(), self._tolerance_list)):
+            return False
+        return u is lin.u or np.array_equal(u, lin.u)
 
     # ---- hooks for the tube variants ------------------------------------------------------------
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
@@ -264,6 +268,7 @@ class LtvMpc:
         ahead_s, self._ahead_s = self._ahead_s, 0.0
         self._prepare_next()   # when prepare() was not called since the last step
         prepared, self._prepared = self._prepared, None
+        u_lin, self._u_lin = self._u_lin, None
         reason = validate_inputs(meas, ref, self.n, self.cfg)
         if reason:
             return self._safe_command(reason, SolveStatus.REJECTED_INPUT, t0)
@@ -280,7 +285,8 @@ class LtvMpc:
         s0 = x_init[S]
         x_init = x_init.copy()
         x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
-        u_lin = self._project(self._previous_input())
+        if u_lin is None:   # no preparation since the last command (first step, after a refusal)
+            u_lin = self._project(self._previous_input())
         kappa0 = float(kappa[0])
         lin = prepared if self._usable(prepared, x_init, u_lin, kappa0, v) else self._linearise(x_init, u_lin,
                                                                                                kappa0, v)

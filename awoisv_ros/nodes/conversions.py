@@ -254,13 +254,24 @@ def wheel_joint_names(n_axles: int) -> list[str]:
     return [f"axle{i}_{side}_steer" for i in range(1, n_axles + 1) for side in ("left", "right")]
 
 
-def joint_state_msg(stamp: Time, names, position, velocity=None) -> JointState:
-    msg = JointState()
+def _doubles(values) -> array.array:
+    """float64[] field value (the generated type, array.array('d')) from any sequence of numbers,
+    copied as one buffer rather than element by element."""
+    return array.array("d", np.ascontiguousarray(values, dtype=float).tobytes())
+
+
+def joint_state_msg(stamp: Time, names, position, velocity=None,
+                    reuse: JointState | None = None) -> JointState:
+    """JointState of `names` (rad, rad/s). reuse: a message returned by an earlier call for the
+    same names, refilled in place and returned; as for horizon_msg, its publisher must be done
+    with it."""
+    msg = reuse
+    if msg is None or msg.name != names:
+        msg = JointState()
+        msg.name = list(names)
     msg.header.stamp = stamp
-    msg.name = list(names)
-    msg.position = np.asarray(position, dtype=float)
-    if velocity is not None:
-        msg.velocity = np.asarray(velocity, dtype=float)
+    msg.position = _doubles(position)
+    msg.velocity = _doubles(() if velocity is None else velocity)
     return msg
 
 

@@ -1,7 +1,8 @@
 """The per-cycle speed tricks of the 50 Hz chain in one place, each with its contract and guard.
 
-1. Refilled messages. path_preprocessor (reference horizon) and mpc_solver (speed, steer
-   commands) refill one message object per topic instead of building a new one each cycle.
+1. Refilled messages. path_preprocessor (reference horizon), mpc_solver (speed, steer
+   commands) and wheel_angles (wheel command) refill one message object per topic instead of
+   building a new one each cycle.
    Contract: nobody else holds the object when it is refilled. Guard: `reusable(msg)` hands the
    object back for refilling only when the publishing node's attribute is its only holder
    (reference count); if a subscriber kept it (an in-process callback that stored the message,

@@ -9,8 +9,8 @@ odometry -> reference horizon -> solver -> wheel angles -> CAN runs without a DD
 Those in-process subscribers take no DDS subscription on that topic, so they see each message
 exactly once. Callbacks must not modify the message they receive, nor keep it after they return
 (a publisher may refill the same object for its next message: path_preprocessor's reference
-horizon, mpc_solver's speed and steer commands; a stamp object kept by a subscriber stays
-valid, as the refill assigns a new one).
+horizon, mpc_solver's speed and steer commands, wheel_angles' wheel command; a stamp object kept
+by a subscriber stays valid, as the refill assigns a new one).
 
 DDS publishing (message conversion and serialisation, 0.1-0.3 ms each here) and the garbage
 collector's automatic runs are deferred while a callback that came in over DDS runs: every

@@ -19,6 +19,7 @@ from ..wheel_command import StandstillRule, WheelCommandShaper
 from . import conversions as cv
 from . import qos
 from .diagnostics import ERROR, OK, WARN, DiagnosticReporter
+from .hot_path import reusable
 from .params import STAMP_PARAMS, Param, config_path, declare, non_negative, positive, stamp_window
 from .runtime import main_for
 from .sample_log import receive_log, write_receive_log
@@ -50,6 +51,7 @@ class WheelAnglesNode(Node):
         self.names = cv.wheel_joint_names(self.vehicle.n_axles)
         self.speed = 0.0                        # latest measured signed speed (m/s)
         self.set_point = None                   # latest SpeedCommand
+        self._wheel_msg = None                  # refilled each command (conversions.joint_state_msg)
         self.shaper = WheelCommandShaper(
             self.vehicle.wheel_positions, min(p["angle_limit"], self.vehicle.steer_max),
             p["steer_rate_max"] or self.vehicle.steer_rate_max, p["watchdog_periods"] * p["control_period"],
@@ -115,7 +117,10 @@ class WheelAnglesNode(Node):
         if self.receive_log is not None:
             self.receive_log.add(stamp_ns, received_ns)
         angles, rates = self.shaper.command(theta_r, beta_r, stamp_ns, self._at_standstill())
-        self.pub.publish(cv.joint_state_msg(msg.header.stamp, self.names, angles, rates))
+        # Refilled in place unless a subscriber still holds it (hot_path.reusable)
+        self._wheel_msg = cv.joint_state_msg(msg.header.stamp, self.names, angles, rates,
+                                             reuse=reusable(self._wheel_msg))
+        self.pub.publish(self._wheel_msg)
 
     def _check_watchdog(self) -> None:
         stale = self.watchdog.check(self.get_clock().now().nanoseconds * 1e-9)

@@ -28,6 +28,21 @@ def test_command_messages_refilled_in_place_match_new_ones():
     assert cv.ns_from_stamp(kept_stamp) == 1   # a stamp kept by a subscriber is replaced, not written
 
 
+def test_wheel_command_refilled_in_place_matches_a_new_one():
+    from rclpy.serialization import serialize_message
+    names = cv.wheel_joint_names(4)
+    first = cv.joint_state_msg(cv.stamp_from_ns(1), names, np.linspace(-0.3, 0.3, 8), np.ones(8))
+    kept = first.position
+    for position, velocity in ((np.arange(8) * 0.01, np.zeros(8)), ([0.1] * 8, None)):
+        refilled = cv.joint_state_msg(cv.stamp_from_ns(2), names, position, velocity, reuse=first)
+        new = cv.joint_state_msg(cv.stamp_from_ns(2), names, position, velocity)
+        assert refilled is first and refilled == new
+        assert serialize_message(refilled) == serialize_message(new)
+    assert list(kept) == np.linspace(-0.3, 0.3, 8).tolist()   # a kept field is replaced, not written
+    other = cv.joint_state_msg(cv.stamp_from_ns(3), names[:2], [0.0, 0.0], reuse=first)
+    assert other is not first and other.name == names[:2]   # other joints: a new message
+
+
 def test_odometry_rejects_inf_twist_and_unnormalised_quaternion():
     msg = cv.odometry_msg(cv.stamp_from_ns(0), "odom", "base_link", 0, 0, 0, float("inf"), 0, 0)
     with pytest.raises(cv.MalformedMessage, match="twist"):
