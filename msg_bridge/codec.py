@@ -246,7 +246,7 @@ def _angle_values(field: str, values: ArrayLike, length: int) -> list[float]:
     """`length` angles as a list of floats: a 1-D float array or a list/tuple of floats directly
     (numpy's per-call cost on eight values is a large part of a cold 50 Hz cycle), anything else
     through _as_vector and its checks."""
-    if isinstance(values, np.ndarray) and values.ndim == 1 and values.dtype == np.float64:
+    if type(values) is np.ndarray and values.ndim == 1 and values.dtype == np.float64:
         angles = values.tolist()
     elif isinstance(values, (list, tuple)) and all(type(v) is float for v in values):
         angles = list(values)
@@ -540,8 +540,8 @@ class AwoisvCodec:
             self._frame(
                 _STEER_FB[k],
                 {
-                    "LeftAngle": float(deg[2 * k]),
-                    "RightAngle": float(deg[2 * k + 1]),
+                    "LeftAngle": deg[2 * k],
+                    "RightAngle": deg[2 * k + 1],
                     "LeftFault": int(fault_flags[2 * k]),
                     "RightFault": int(fault_flags[2 * k + 1]),
                     "AtTarget": int(target_flags[k]),

@@ -55,11 +55,13 @@ def _reference_filter(process_var, measurement_var):
     return kf
 
 
-@pytest.mark.parametrize("schedule", ["predict-correct", "with-extra-corrections", "with-resets"])
+@pytest.mark.parametrize("schedule", ["predict-correct", "with-extra-corrections", "with-resets",
+                                      "with-extra-predictions"])
 def test_the_gain_prepared_in_predict_gives_filterpys_update(schedule):
     """predict() computes the gain and posterior covariance ahead, correct() only applies the gain:
     the estimate and covariance equal a plain filterpy predict + update bit for bit, also when a
-    sample comes without a prediction before it (after a reset, or a second sample)."""
+    sample comes without a prediction before it (after a reset, or a second sample) and when two
+    predictions come before one."""
     rng = np.random.default_rng(11)
     q, r = np.full(5, 1e-3), np.full(5, 4e-4)
     ours, ref = FilteredError(q, r, np.zeros(5)), _reference_filter(q, r)
@@ -69,14 +71,16 @@ def test_the_gain_prepared_in_predict_gives_filterpys_update(schedule):
             ours.reset()
             ref.x, ref.P = np.zeros((5, 1)), ref.R.copy()
         elif not (schedule == "with-extra-corrections" and k % 5 == 2):
-            a_e, drive = np.eye(5) + 0.01 * rng.standard_normal((5, 5)), 1e-3 * rng.standard_normal(5)
-            ours.predict(a_e, drive)
-            ref.F = a_e
-            ref.predict(u=drive.reshape(5, 1))
+            for _ in range(2 if schedule == "with-extra-predictions" and k % 4 == 1 else 1):
+                a_e, drive = np.eye(5) + 0.01 * rng.standard_normal((5, 5)), 1e-3 * rng.standard_normal(5)
+                ours.predict(a_e, drive)
+                ref.F = a_e
+                ref.predict(u=drive.reshape(5, 1))
         out = ours.correct(e)
         ref.update(e.reshape(5, 1))
-        np.testing.assert_array_equal(ours.kf.x, ref.x)
-        np.testing.assert_array_equal(ours.kf.P, ref.P)
+        for name in ("x", "P", "K", "y", "z", "x_post", "P_post"):
+            np.testing.assert_array_equal(getattr(ours.kf, name), getattr(ref, name), err_msg=name)
+        assert ours.kf.log_likelihood == ref.log_likelihood
         np.testing.assert_array_equal(out, ref.x.ravel())   # hysteresis 0: the estimate itself
 
 

@@ -79,7 +79,8 @@ class ErrorEstimator(Protocol):
     """Tube error e = x_measured - x_nominal (NX,) in, the error the ancillary feedback acts on out.
     `predict` propagates the estimate over the step that starts now (`a_e` (NX, NX): its error
     transition; `drive` (NX,): the known effect of the integral input on e), run once the command
-    is out; `correct` takes the next sample in. `update` is the two in turn. Reset when the tube is
+    is out, so it is also the place for the work of the next correction that needs no sample;
+    `correct` takes the next sample in. `update` is the two in turn. Reset when the tube is
     re-centred (the step then predicts from the reset estimate)."""
 
     def reset(self) -> None:

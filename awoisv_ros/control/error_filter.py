@@ -78,9 +78,12 @@ class FilteredError:
         """Propagate the estimate to the next sample: transition a_e (5, 5), known input drive (5,).
         Also the part of the next correction that needs no sample (the gain and the posterior
         covariance, filterpy's update at zero innovation), so correct() is one gain product."""
-        self.kf.F = a_e
-        self.kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(NX, 1))
-        self.kf.update(self.kf.H @ self.kf.x, H=self.kf.H)   # y = 0: x stays the prior
+        kf = self.kf
+        if self._gain_ready:   # a second prediction: from the prior, which the gain's update replaced
+            kf.P = kf.P_prior.copy()
+        kf.F = a_e
+        kf.predict(u=None if drive is None else np.asarray(drive, dtype=float).reshape(NX, 1))
+        kf.update(np.dot(kf.H, kf.x), H=kf.H)   # y = 0: x stays the prior
         self._gain_ready = True
 
     def correct(self, e: np.ndarray) -> np.ndarray:
@@ -89,9 +92,11 @@ class FilteredError:
         filterpy's full update on the current estimate."""
         z = np.asarray(e, dtype=float).reshape(NX, 1)
         kf = self.kf
-        if self._gain_ready:   # filterpy's x + K (z - H x), with the gain predict() computed
-            kf.y = z - kf.H @ kf.x
-            kf.x = kf.x + kf.K @ kf.y
+        if self._gain_ready:   # the rest of filterpy's update, with the gain predict() computed
+            kf.y = z - np.dot(kf.H, kf.x)
+            kf.x = kf.x + np.dot(kf.K, kf.y)
+            kf.z, kf.x_post = z.copy(), kf.x.copy()
+            kf._log_likelihood = kf._likelihood = kf._mahalanobis = None   # filterpy's lazy caches
             self._gain_ready = False
         else:   # with H given, filterpy takes z as the (5, 1) column it is (no reshaping checks)
             kf.update(z, H=kf.H)

@@ -231,7 +231,7 @@ class LtvMpc:
         # on floats: four numpy calls on four values cost more than the comparisons (cold cache)
         if not all(abs(a - b) <= t for a, b, t in zip(x[D:].tolist(), lin.x[D:].tolist(), self._tolerance_list)):
             return False
-        return u is lin.u or np.array_equal(u, lin.u)
+        return np.array_equal(u, lin.u)
 
     # ---- hooks for the tube variants ------------------------------------------------------------
     def _initial_state(self, x_meas: np.ndarray) -> np.ndarray:
@@ -285,7 +285,7 @@ class LtvMpc:
         s0 = x_init[S]
         x_init = x_init.copy()
         x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
-        if u_lin is None:   # no preparation since the last command (first step, after a refusal)
+        if u_lin is None:   # no preparation since the last command (first step, reset, refusal, safe stop)
             u_lin = self._project(self._previous_input())
         kappa0 = float(kappa[0])
         lin = prepared if self._usable(prepared, x_init, u_lin, kappa0, v) else self._linearise(x_init, u_lin,

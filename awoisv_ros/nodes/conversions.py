@@ -255,9 +255,12 @@ def wheel_joint_names(n_axles: int) -> list[str]:
 
 
 def _doubles(values) -> array.array:
-    """float64[] field value (the generated type, array.array('d')) from any sequence of numbers,
-    copied as one buffer rather than element by element."""
-    return array.array("d", np.ascontiguousarray(values, dtype=float).tobytes())
+    """float64[] field value (the generated type, array.array('d')) from a 1-D sequence of numbers,
+    copied as one buffer rather than element by element (TypeError for anything else)."""
+    vec = np.asarray(values, dtype=float)
+    if vec.ndim != 1:
+        raise TypeError(f"a float64[] field needs a 1-D sequence of numbers, got shape {vec.shape}")
+    return array.array("d", vec.tobytes())
 
 
 def joint_state_msg(stamp: Time, names, position, velocity=None,
@@ -266,7 +269,7 @@ def joint_state_msg(stamp: Time, names, position, velocity=None,
     same names, refilled in place and returned; as for horizon_msg, its publisher must be done
     with it."""
     msg = reuse
-    if msg is None or msg.name != names:
+    if msg is None or msg.name != list(names):
         msg = JointState()
         msg.name = list(names)
     msg.header.stamp = stamp

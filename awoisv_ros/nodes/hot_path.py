@@ -19,9 +19,10 @@
    from a second thread raises RuntimeError instead of corrupting the other thread's numbers.
 5. The controller's preparation phase (control/ltvmpc.py, LtvMpc.prepare): mpc_solver calls
    `controller.prepare()` after publishing a step's commands (in a composed process, after the
-   chain's CAN frames), so the next step's linearisation, ZOH, QP matrix and bookkeeping are off
-   the critical path. Contract: the prepared linearisation belongs to the next step. Guard: a
-   step uses it only within `prepare_tolerance` of its own point, else linearises itself.
+   chain's CAN frames), so the next step's linearisation, ZOH, QP matrix and bookkeeping (with
+   the Kalman gain of its correction and its linearisation input) are off the critical path.
+   Contract: the prepared linearisation belongs to the next step. Guard: a step uses it only
+   within `prepare_tolerance` of its own point, else linearises itself.
 """
 from __future__ import annotations
 

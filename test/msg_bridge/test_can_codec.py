@@ -354,7 +354,7 @@ def test_steering_degrees_are_numpys_for_arrays_lists_and_other_sequences():
     for _ in range(200):
         angles = rng.uniform(-limit, limit, 8)
         angles[rng.integers(8)] = math.nextafter(limit, 4.0) * rng.choice([-1.0, 1.0])
-        expected = np.clip(np.degrees(angles), -90.0, 90.0).tolist()
+        expected = np.clip(np.degrees(angles), -math.degrees(limit), math.degrees(limit)).tolist()
         for carrier in (angles, angles.tolist(), tuple(angles.tolist()), list(angles)):
             signals = AwoisvCodec(4)._steer_signals(carrier)
             got = [v for sig in signals for v in (sig["LeftAngle"], sig["RightAngle"])]

@@ -39,8 +39,12 @@ def test_wheel_command_refilled_in_place_matches_a_new_one():
         assert refilled is first and refilled == new
         assert serialize_message(refilled) == serialize_message(new)
     assert list(kept) == np.linspace(-0.3, 0.3, 8).tolist()   # a kept field is replaced, not written
+    assert cv.joint_state_msg(cv.stamp_from_ns(3), tuple(names), np.zeros(8), reuse=first) is first
     other = cv.joint_state_msg(cv.stamp_from_ns(3), names[:2], [0.0, 0.0], reuse=first)
     assert other is not first and other.name == names[:2]   # other joints: a new message
+    for bad in (0.5, np.zeros((2, 4))):
+        with pytest.raises(TypeError, match="1-D"):
+            cv.joint_state_msg(cv.stamp_from_ns(3), names, bad)
 
 
 def test_odometry_rejects_inf_twist_and_unnormalised_quaternion():
