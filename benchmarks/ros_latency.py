@@ -115,7 +115,9 @@ def missed_by_cause(events, latency_ms: dict, period_ms: float) -> dict:
         if not event["missed"]:
             continue
         latency = latency_ms.get(event["stamp_ns"])
-        if latency is None:     # the state did not reach the tracker, or it computed no cycle from it
+        if event["publish_late_ms"] >= period_ms:   # out after its period ended: no cycle could make it
+            causes["plant_published_late"] += 1
+        elif latency is None:     # the state did not reach the tracker, or it computed no cycle from it
             causes["no_cycle"] += 1
         elif latency > period_ms:
             causes["tracker_late"] += 1

@@ -19,8 +19,10 @@ def test_missed_periods_are_attributed_to_tracker_plant_or_can_delivery():
               _event(5, 0.2),           # no cycle at all for this state
               _event(6, 0.3),
               _event(3, 1.0),           # sent 5 ms into the period, still missed: CAN delivery
-              _event(4, 30.0, missed=False)]   # an overrun record without a miss: not counted
-    assert missed_by_cause(events, latency, 20.0) == {"no_cycle": 2, "tracker_late": 1, "plant_published_late": 1,
+              _event(4, 30.0, missed=False),   # an overrun record without a miss: not counted
+              _event(7, 101.0)]         # published after its period ended (a plant stall): the
+    #                                     tracker refuses so old a state, and no cycle could make it
+    assert missed_by_cause(events, latency, 20.0) == {"no_cycle": 2, "tracker_late": 1, "plant_published_late": 2,
                                                       "can_delivery": 1}
 
 
