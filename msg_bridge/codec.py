@@ -243,9 +243,10 @@ def _check_finite_angles(field: str, angles) -> None:
 
 
 def _angle_values(field: str, values: ArrayLike, length: int) -> list[float]:
-    """`length` angles as a list of floats: a 1-D float array or a list/tuple of floats directly
-    (numpy's per-call cost on eight values is a large part of a cold 50 Hz cycle), anything else
-    through _as_vector and its checks."""
+    """`length` angles as a list of floats: a plain 1-D float64 array or a list/tuple of Python
+    floats directly (numpy's per-call cost on eight values is a large part of a cold 50 Hz
+    cycle), anything else (other dtypes, ndarray subclasses, numpy scalars) through _as_vector
+    and its checks."""
     if type(values) is np.ndarray and values.ndim == 1 and values.dtype == np.float64:
         angles = values.tolist()
     elif isinstance(values, (list, tuple)) and all(type(v) is float for v in values):
