@@ -42,6 +42,7 @@ from .qp import MpcQp, QpSolution, QpWeights
 from .types import Command, MeasuredState, Reference, SolveStatus, validate_inputs
 
 _UNIT_S = np.eye(NX)[S]   # adds the arc length s0 back to QP states (which start at s = 0)
+_PREVIEW_DENOM_MIN = 0.1  # floor of |1 - kappa d| in the curvature preview's ds/dt (d near 1/kappa)
 
 
 def losm_theta_limit(beta_r: ArrayLike, half_width: float) -> float | np.ndarray:
@@ -188,7 +189,6 @@ class LtvMpc:
         self.dead_time.reset()
         self._pending: tuple | None = None           # (x_first, u_nominal, lin, kappa_next) of the last step
         self._prepared: Linearisation | None = None  # the next step's linearisation, QP matrix written
-        self._u_lin: np.ndarray | None = None        # the next step's linearisation input (projected)
         self._ahead_s = 0.0                          # time of the last prepare() run ahead of a step
 
     def prepare(self) -> None:
@@ -206,11 +206,11 @@ class LtvMpc:
             x_first, u_nominal, lin, kappa_next = pending
             x_next = lin.ad[1] @ x_first + lin.bd[1] @ u_nominal + lin.cd[1]
             self._after_command(x_next, u_nominal, lin.ad[1], lin.bd[1])
-            self._u_lin = self._project(self._previous_input())   # fixed until the next step's command
             if self._predict_point:
                 point = x_next.copy()
                 point[S] = 0.0
-                self._prepared = self._linearise(point, self._u_lin, kappa_next, self._speed)
+                self._prepared = self._linearise(point, self._project(self._previous_input()), kappa_next,
+                                                 self._speed)
                 self._write_matrix(self._prepared)
         return pending is not None
 
@@ -268,7 +268,6 @@ class LtvMpc:
         ahead_s, self._ahead_s = self._ahead_s, 0.0
         self._prepare_next()   # when prepare() was not called since the last step
         prepared, self._prepared = self._prepared, None
-        u_lin, self._u_lin = self._u_lin, None
         reason = validate_inputs(meas, ref, self.n, self.cfg)
         if reason:
             return self._safe_command(reason, SolveStatus.REJECTED_INPUT, t0)
@@ -285,8 +284,8 @@ class LtvMpc:
         s0 = x_init[S]
         x_init = x_init.copy()
         x_init[S] = 0.0  # the QP works with s relative to now: nothing in the model depends on s
-        if u_lin is None:   # no preparation since the last command (first step, reset, refusal, safe stop)
-            u_lin = self._project(self._previous_input())
+        # the input prepared for is the projected previous input, fixed since the last command
+        u_lin = prepared.u if prepared is not None else self._project(self._previous_input())
         kappa0 = float(kappa[0])
         lin = prepared if self._usable(prepared, x_init, u_lin, kappa0, v) else self._linearise(x_init, u_lin,
                                                                                                kappa0, v)
@@ -296,10 +295,12 @@ class LtvMpc:
         # place of the linearisation's curvature and speed (a prepared one's are the prediction's)
         cos_heading = math.cos(x_init[E_PSI] + x_init[BETA])
         denom = 1.0 - kappa[:n] * x_init[D]
-        ds_k = v * cos_heading / np.where(np.abs(denom) < 0.1, 0.1, denom)
+        ds_k = v * cos_heading / np.where(np.abs(denom) < _PREVIEW_DENOM_MIN, _PREVIEW_DENOM_MIN, denom)
         if lin is prepared:
             denom_lin = 1.0 - lin.kappa * x_init[D]
-            kappa_lin, ds_lin = lin.kappa, lin.v * cos_heading / (denom_lin if abs(denom_lin) >= 0.1 else 0.1)
+            if abs(denom_lin) < _PREVIEW_DENOM_MIN:   # the same floor on a float (no 0-d numpy)
+                denom_lin = _PREVIEW_DENOM_MIN
+            kappa_lin, ds_lin = lin.kappa, lin.v * cos_heading / denom_lin
         else:
             kappa_lin, ds_lin = kappa[0], ds_k[0]
         c_stages[:, S] += (ds_k - ds_lin) * cfg.mpc_period
